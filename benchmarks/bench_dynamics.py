@@ -2,7 +2,8 @@
 
 1. Spin-up to Ω0 = 10 rad/s over 20 s (paper eq. 32, T_s = 15 s), every registered method at the
    paper's settings (FEM 10 elements, AMM 3 modes, PIM/RPIM 11 nodes, NS-PIM 81 nodes; other
-   registered methods at their default size): wall time of generalized-α at the default step,
+   registered methods at their default size): wall time of generalized-α at the default step
+   (compiled step loop, and the Python-level loop of the same scheme as with ``HUBBEAM_JIT=0``),
    of Newmark at the same step, and of scipy ``solve_ivp(method="Radau", rtol=1e-6)`` on the same
    equations (with scipy's default atol = 1e-6, and with atol = 1e-9), each with its error of the
    steady-state amplitude (half peak-to-peak of tip w2 over 15–20 s) against a converged run of
@@ -62,6 +63,27 @@ def paper_models():
     return out
 
 
+def python_loop(fn):
+    """fn() with the affine systems stepped by the Python-level loop (``HUBBEAM_JIT=0``)."""
+    old = os.environ.get("HUBBEAM_JIT")
+    os.environ["HUBBEAM_JIT"] = "0"
+    try:
+        return fn()
+    finally:
+        if old is None:
+            del os.environ["HUBBEAM_JIT"]
+        else:
+            os.environ["HUBBEAM_JIT"] = old
+
+
+def warm_up():
+    """Compile (or load from numba's cache) the step loop before anything is timed; returns its time."""
+    t0 = time.perf_counter()
+    m = hb.HubBeamModel(hb.paper_beam(), hb.Hub(), hb.FEM(2))
+    simulate_prescribed(m, SpinUp(1.0, 1.0), 0.1)
+    return time.perf_counter() - t0
+
+
 def timed(fn, repeats):
     best, result = np.inf, None
     for _ in range(repeats):
@@ -80,7 +102,8 @@ def spinup_table(repeats, quick):
     print(f"generalized-alpha (rho_inf = 0.9) and newmark at dt = {DEFAULT_DT:g} s; radau = solve_ivp(Radau, rtol=1e-6) "
           f"with atol = 1e-6 (scipy default) and 1e-9;")
     print(f"error = steady amplitude (half peak-to-peak of tip w2, 15-20 s) against generalized-alpha at dt = {REF_DT:g} s\n")
-    head = (f"{'model':>9} {'n_dof':>5} {'amplitude[m]':>13} | {'gen-alpha':>9} {'err%':>7} | {'newmark':>8} {'err%':>7} | "
+    head = (f"{'model':>9} {'n_dof':>5} {'amplitude[m]':>13} | {'gen-alpha':>9} {'err%':>7} {'py-loop':>8} | "
+            f"{'newmark':>8} {'err%':>7} | "
             f"{'radau a=1e-6':>12} {'err%':>7} {'speed-up':>8} | {'radau a=1e-9':>12} {'err%':>7} {'speed-up':>8}")
     print(head)
     print("-" * len(head))
@@ -91,6 +114,7 @@ def spinup_table(repeats, quick):
         law = SpinUp(OMEGA0, 15.0)
         ref = None if (quick and big) else amplitude(simulate_prescribed(m, law, T_END, dt=REF_DT, save_every=4))
         t_ga, h_ga = timed(lambda: simulate_prescribed(m, law, T_END), repeats)
+        t_py = timed(lambda: python_loop(lambda: simulate_prescribed(m, law, T_END)), repeats)[0]
         t_nm, h_nm = timed(lambda: simulate_prescribed(m, law, T_END, integrator="newmark"), repeats)
         radau = []
         for atol in (1e-6, 1e-9):
@@ -103,15 +127,17 @@ def spinup_table(repeats, quick):
         def err(h):
             return np.nan if h is None or ref is None else 100 * (amplitude(h) / ref - 1)
 
-        line = (f"{disc.label:>9} {m.na + m.nb:5d} {amplitude(h_ga):13.7f} | {t_ga:8.4f}s {err(h_ga):+7.3f} | "
+        line = (f"{disc.label:>9} {m.na + m.nb:5d} {amplitude(h_ga):13.7f} | {t_ga:8.4f}s {err(h_ga):+7.3f} "
+                f"{t_py:7.4f}s | "
                 f"{t_nm:7.4f}s {err(h_nm):+7.3f} |")
         for t_r, h_r in radau:
             line += f" {t_r:11.3f}s {err(h_r):+7.3f} {t_r / t_ga:7.1f}x |"
         print(line.rstrip("|"))
-        rows.append((disc.label, t_ga, radau[0][0], err(h_ga), err(radau[0][1])))
+        rows.append((disc.label, t_ga, radau[0][0], err(h_ga), err(radau[0][1]), t_py))
     fem = next(r for r in rows if r[0].startswith("FEM"))
     print(f"\nFEM-10: generalized-alpha {fem[1] * 1e3:.1f} ms vs Radau(rtol=1e-6) {fem[2]:.3f} s -> "
-          f"{fem[2] / fem[1]:.1f}x faster; amplitude errors {fem[3]:+.3f} % vs {fem[4]:+.3f} %")
+          f"{fem[2] / fem[1]:.1f}x faster; amplitude errors {fem[3]:+.3f} % vs {fem[4]:+.3f} %; "
+          f"the Python-level loop takes {fem[5] * 1e3:.1f} ms ({fem[5] / fem[1]:.1f}x the compiled one)")
     return rows
 
 
@@ -169,6 +195,7 @@ def main():
     args = ARGS or argparse.Namespace(quick=True, blas_threads=0, repeats=1)
     print(f"hubbeam {hb.__version__}; numpy {np.__version__}; BLAS threads: "
           f"{os.environ.get('OPENBLAS_NUM_THREADS', 'library default')}; methods: {', '.join(hb.available_methods())}")
+    print(f"compiling / loading the step loop: {warm_up():.2f} s (once per process; compiled once per install)")
     t0 = time.perf_counter()
     spinup_table(args.repeats, args.quick)
     if not args.quick:

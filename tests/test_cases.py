@@ -169,7 +169,7 @@ def _stop_at(fraction):
 
 @pytest.mark.parametrize("analysis, integrator, extra, stop", [
     ("spinup", "generalized-alpha", "", 0.5),
-    ("spinup", "generalized-alpha", "ramp_time = 1.0", 0.8),       # in the constant-speed phase (step map)
+    ("spinup", "generalized-alpha", "ramp_time = 1.0", 0.6),       # in the constant-speed phase
     ("torque", "generalized-alpha", "", 0.5),
     ("torque", "radau", "", 0.5),
     ("spinup", "radau", "", 0.5),

@@ -15,6 +15,13 @@ from hubbeam.integrators import (INTEGRATORS, AffineSystem, GeneralizedAlpha, Ma
                                  NonlinearProblem, SolveIVP, get_integrator, time_grid)
 
 
+@pytest.fixture(autouse=True, params=["compiled", "python"])
+def affine_loop(request, monkeypatch):
+    """Every test runs with the compiled step loop of the affine systems and with the Python-level one."""
+    monkeypatch.setenv("HUBBEAM_JIT", "1" if request.param == "compiled" else "0")
+    return request.param
+
+
 # ------------------------------------------------------------------------------------ helpers
 def oscillator(omega=2.0, forcing=np.sin, extra_zero_term=False):
     """ẍ + ω² x = forcing(t) as an AffineSystem (optionally with an extra, zero, time-varying K term)."""

@@ -14,6 +14,7 @@ import numpy as np
 
 from .discretizations.base import Basis, Discretization
 from .errors import ParameterError
+from .linalg import quadratic_form
 from .params import Beam, Hub
 
 __all__ = ["HubBeamModel", "COUPLINGS", "ALL_COUPLINGS", "make_model"]
@@ -247,7 +248,7 @@ class HubBeamModel:
         """
         A, B = np.asarray(A), np.asarray(B)
         w1 = A @ self.tip_x
-        wc = -0.5 * np.einsum("...i,ij,...j->...", B, self.H_L, B)
+        wc = -0.5 * quadratic_form(B, self.H_L)
         out = {"w1": w1, "wc": wc, "u1": w1 + wc, "w2": B @ self.tip_y}
         if B_dot is not None:
             out["w2_dot"] = np.asarray(B_dot) @ self.tip_y

@@ -33,6 +33,7 @@ from . import __version__
 from .atomic import atomic_write_text
 from .case import ADAPTIVE, Case
 from .errors import HubbeamError, ParameterError, SimulationDiverged, SimulationInterrupted
+from .linalg import quadratic_form
 
 __all__ = ["RunOutcome", "run_case", "pre_run_warnings", "post_run_warnings", "energy_drift",
            "EXIT_DIVERGED", "EXIT_INTERRUPTED", "MOMENT_CONDITION_LIMIT", "STEP_PHASE_LIMIT",
@@ -418,7 +419,7 @@ def _jacobi_energy(history, idx, omega):
     y, yd = history.y[idx], history.y_dot[idx]
     K = P["K0"] - omega**2 * P["K_c"]
     f = omega**2 * P["f_c"]
-    J = (0.5 * np.einsum("mi,ij,mj->m", yd, P["M"], yd) + 0.5 * np.einsum("mi,ij,mj->m", y, K, y) - y @ f)
+    J = (0.5 * quadratic_form(yd, P["M"]) + 0.5 * quadratic_form(y, K) - y @ f)
     try:
         ys = np.linalg.solve(K, f)
     except np.linalg.LinAlgError:

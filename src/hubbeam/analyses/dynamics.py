@@ -51,6 +51,7 @@ from ..errors import ParameterError, SimulationDiverged
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from ..integrators import AffineSystem, Guard, Integrator, MatrixStructure, NonlinearProblem, get_integrator, time_grid
+from ..linalg import quadratic_form
 from ..model import HubBeamModel
 from ..motion import MotionLaw, TorqueLaw, as_motion, as_torque
 from ..params import check_positive, check_real
@@ -85,7 +86,7 @@ class _TipGuard(Guard):
     def _tips(self, q):
         A, B = q[..., self.sl_a], q[..., self.sl_b]
         w2 = B @ self.cy
-        u1 = A @ self.cx - 0.5 * np.einsum("...i,ij,...j->...", B, self.H, B)
+        u1 = A @ self.cx - 0.5 * quadratic_form(B, self.H)
         return w2, u1
 
     def check(self, t, q, v):
@@ -165,8 +166,8 @@ def total_energy(history: TimeHistory, rows=None) -> np.ndarray:
     p = y @ P["K_c"] + P["f_c"]
     c = y @ P["K_a"].T + P["f_a"]
     m11 = m.hub.inertia + m.J2 + np.einsum("mi,mi->m", y, p + P["f_c"])
-    T = 0.5 * (m11 * thd**2 + 2 * thd * np.einsum("mi,mi->m", c, yd) + np.einsum("mi,ij,mj->m", yd, P["M"], yd))
-    return T + 0.5 * np.einsum("mi,ij,mj->m", y, P["K0"], y)
+    T = 0.5 * (m11 * thd**2 + 2 * thd * np.einsum("mi,mi->m", c, yd) + quadratic_form(yd, P["M"]))
+    return T + 0.5 * quadratic_form(y, P["K0"])
 
 
 def _mass_inverse(model):

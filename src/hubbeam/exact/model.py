@@ -66,6 +66,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError
+from ..linalg import quadratic_form
 from ..params import Beam, Hub
 from .ancf import AXIAL_RULES, J2, ANCFCable
 
@@ -293,16 +294,16 @@ class ExactHubBeamModel:
         """
         _, q = self.split_state(x)
         th_d, q_d = self.split_state(x_dot)
-        inertia = self.hub.inertia + self.J2 + 2.0 * q @ self.m0 + np.einsum("...i,ij,...j->...", q, self.M, q)
+        inertia = self.hub.inertia + self.J2 + 2.0 * q @ self.m0 + quadratic_form(q, self.M)
         return inertia * th_d + np.einsum("...i,...i->...", self.j0 + q @ self.MJ.T, q_d)
 
     def kinetic_energy(self, x, x_dot) -> np.ndarray:
         """T = ½ ẋᵀ 𝓜(q) ẋ [J], for one state or a stack (shapes as in `angular_momentum`)."""
         _, q = self.split_state(x)
         th_d, q_d = self.split_state(x_dot)
-        inertia = self.hub.inertia + self.J2 + 2.0 * q @ self.m0 + np.einsum("...i,ij,...j->...", q, self.M, q)
+        inertia = self.hub.inertia + self.J2 + 2.0 * q @ self.m0 + quadratic_form(q, self.M)
         cross = np.einsum("...i,...i->...", self.j0 + q @ self.MJ.T, q_d)
-        return 0.5 * inertia * th_d**2 + th_d * cross + 0.5 * np.einsum("...i,ij,...j->...", q_d, self.M, q_d)
+        return 0.5 * inertia * th_d**2 + th_d * cross + 0.5 * quadratic_form(q_d, self.M)
 
     def total_energy(self, x, x_dot) -> np.ndarray:
         """T + U [J], for one state or a stack (shapes as in `angular_momentum`)."""

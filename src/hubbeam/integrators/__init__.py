@@ -26,6 +26,8 @@ Modules:
 - `recorder` — storage of the saved states, with guard checks and progress;
 - `alpha` — `AlphaScheme`, `GeneralizedAlpha`, `Newmark`, `near_newton_limit`: the scheme, its
   derivation and the choice of ρ∞;
+- `affine_kernel` — the compiled (numba) step loop of the scheme for affine systems, with its
+  banded LU; imported on first use;
 - `ivp` — `SolveIVP` (scipy Radau/BDF) and its recording helpers;
 - `registry` — `INTEGRATORS`, `get_integrator`.
 """

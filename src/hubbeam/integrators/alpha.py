@@ -26,11 +26,16 @@ nonlinear system no force has to be interpolated between steps. Each step solves
 linear systems with the effective matrix M + c_v C + c_q K (c_v = hγ(1 − α_f)/(1 − α_m),
 c_q = h²β(1 − α_f)/(1 − α_m)), factored only when its coefficients change; nonlinear systems by
 Newton's method with the consistent tangent ∂R/∂q̈ + c_v ∂R/∂q̇ + c_q ∂R/∂q.
+
+Affine systems are stepped by the compiled loop of `affine_kernel` (FEM-10 spin-up: ~3 µs a
+step) when numba is available, otherwise by a Python-level loop over LAPACK/BLAS calls (~11 µs a
+step); both compute the same scheme, and the tests hold them to each other.
 """
 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +53,23 @@ from .structure import MatrixStructure
 #: Newton also stops once its increment, within STALL_FACTOR × tolerance, no longer shrinks: the
 #: residual has reached its round-off floor (ill-conditioned tangents, e.g. a hub of tiny inertia)
 STALL_FACTOR = 1e3
+
+
+def compiled_steps():
+    """The compiled step loop `affine_kernel.affine_steps`, or None.
+
+    None if numba cannot be imported or the environment variable ``HUBBEAM_JIT`` is ``0``; the
+    affine systems are then stepped by the Python-level loop (same scheme, same results to
+    round-off, ~3× slower on the paper's models). numba is imported here, on first use, so that
+    ``import hubbeam`` stays quick.
+    """
+    if os.environ.get("HUBBEAM_JIT", "1").strip() == "0":
+        return None
+    try:
+        from . import affine_kernel
+    except ImportError:   # pragma: no cover - numba is a dependency; this keeps a broken install usable
+        return None
+    return affine_kernel
 
 
 def near_newton_limit(max_iter: int) -> int:
@@ -117,38 +139,22 @@ class AlphaScheme(Integrator):
         N, n = t.size - 1, system.n
         P, corr = self._predictor(h)
         c_q, c_v = corr[0], corr[1]
-        corr_col = corr[:, None]
 
         cC, cK, cF = (np.atleast_2d(np.asarray(x, dtype=float)) for x in system.coefficients(t))
-        nc, nk = cC.shape[1], cK.shape[1]
         # work in the order that makes the effective matrix banded (identity order if it is dense)
         st = system.structure or MatrixStructure(np.concatenate([system.M[None], system.C_terms, system.K_terms]))
         banded, perm, kl, ku = st.banded, st.perm, st.kl, st.ku
         M, C_terms, K_terms = st.permuted(system.M), st.permuted(system.C_terms), st.permuted(system.K_terms)
         fT = system.f_terms[:, perm]
-        # residual r_k = f_k − C_k q̇* − K_k q* = f_k − e_k · (W [q*; q̇*]) with W the stacked K_j and C_j
-        W = np.zeros(((nk + nc) * n, 2 * n))
-        W[: nk * n, :n] = K_terms.reshape(nk * n, n)
-        W[nk * n :, n:] = C_terms.reshape(nc * n, n)
-        e_coef = np.hstack([cK, cC])
-        # effective matrix S_k = M + c_v Σ cC_j C_j + c_q Σ cK_j K_j = Σ_i s_ki S_i; dense terms are stored
-        # transposed so that a reshaped row of a batch is S_k in Fortran order (no copy for LAPACK)
-        S_stack = np.concatenate([M[None], c_v * C_terms, c_q * K_terms])
-        S_terms = np.ascontiguousarray(S_stack.transpose(0, 2, 1)).reshape(-1, n * n)
-        if banded:
-            ldab, rows = st.ldab, kl + ku + 1
-            S_band = st.band_terms(np.concatenate([system.M[None], c_v * system.C_terms, c_q * system.K_terms]))
-            K_band = st.band_terms(system.K_terms, lapack=False)
-            C_band = st.band_terms(system.C_terms, lapack=False)
+        # effective matrix S_k = M + c_v Σ cC_j C_j + c_q Σ cK_j K_j = Σ_i s_ki S_i
         s_coef = np.hstack([np.ones((N + 1, 1)), cC, cK])
         changed = np.ones(N + 1, dtype=bool)
         changed[1:] = np.any(s_coef[1:] != s_coef[:-1], axis=1)
         f_changed = np.ones(N + 1, dtype=bool)
         f_changed[1:] = np.any(cF[1:] != cF[:-1], axis=1)
-        # from step k_const on nothing changes: the step is then the linear map z ← Φ z + g
+        # from step k_const on nothing changes
         varying = np.flatnonzero(changed | f_changed)
         k_const = int(varying[-1]) + 1 if varying.size else 1
-        use_map = 4 * n <= 240 and N - k_const > 8 * n
 
         Z = np.empty((4, n))                             # rows q, q̇, a, q̈ (in the working order)
         Z[0], Z[1] = np.asarray(q0, float)[perm], np.asarray(v0, float)[perm]
@@ -157,73 +163,131 @@ class AlphaScheme(Integrator):
         Z[2] = Z[3]
         rec = _Recorder(t, n, save_every, guard if not banded else _PermutedGuard(guard, st.inv), progress)
         rec.store(Z)
-        stride = rec.save_every
-        n_fact = 0
-        lu = piv = None
-        chunk = int(max(8, min(64, 131_072 // ((st.ldab if banded else n) * n))))  # a chunk's matrices stay in cache
-        k_end = k_const if use_map else N + 1
-        stop = False
-        store, dot = rec.store, np.dot
-        Zs = np.empty((3, n))
+        compiled = compiled_steps()
+        stats = {"steps": N, "factorizations": 0, "step": h, "banded": banded, "band": (kl, ku) if banded else None,
+                 "compiled": compiled is not None, "constant_from_step": k_const if k_const <= N else None}
         try:
             with np.errstate(all="ignore"):
-                for k0 in range(1, k_end, chunk):
-                    k1 = min(k0 + chunk, k_end)
-                    F = cF[k0:k1] @ fT
-                    new = np.flatnonzero(changed[k0:k1])
-                    slot = np.full(k1 - k0, -1)
-                    slot[new] = np.arange(new.size)
-                    if banded:
-                        S_batch = s_coef[k0:k1][new] @ S_band if new.size else None
-                        KB, CB = cK[k0:k1] @ K_band, cC[k0:k1] @ C_band
-                    else:
-                        S_batch = s_coef[k0:k1][new] @ S_terms if new.size else None
-                    for j in range(k1 - k0):
-                        k = k0 + j
-                        dot(P, Z, out=Zs)                    # q*, q̇*, ã
-                        if banded:
-                            r = dgbmv(n, n, kl, ku, -1.0, KB[j].reshape(n, rows).T, Zs[0], beta=1.0, y=F[j])
-                            r = dgbmv(n, n, kl, ku, -1.0, CB[j].reshape(n, rows).T, Zs[1], beta=1.0, y=r, overwrite_y=1)
-                        else:
-                            r = F[j] - e_coef[k] @ (W @ Zs[:2].ravel()).reshape(nk + nc, n)
-                        if slot[j] >= 0 or lu is None:
-                            if banded:
-                                Sk = S_batch[slot[j]] if slot[j] >= 0 else s_coef[k] @ S_band
-                                lu, piv, info = dgbtrf(Sk.reshape(n, ldab).T, kl, ku, overwrite_ab=1)
-                            else:
-                                Sk = S_batch[slot[j]] if slot[j] >= 0 else s_coef[k] @ S_terms
-                                lu, piv, info = dgetrf(Sk.reshape(n, n).T, overwrite_a=1)
-                            n_fact += 1
-                            if info != 0:
-                                rec.fail(rec.rows, f"the effective matrix is singular (LAPACK info = {info})", time_=t[k])
-                                stop = True
-                                break
-                        acc = dgbtrs(lu, kl, ku, r, piv)[0] if banded else dgetrs(lu, piv, r)[0]
-                        Z[:3] = Zs + corr_col * acc
-                        Z[3] = acc
-                        if (k % stride == 0 or k == N) and not store(Z):
-                            stop = True
-                            break
-                    if stop:
-                        break
-                if use_map and not stop:
-                    Phi, g, nf = self._step_map(fT, P, corr, s_coef[k_const], e_coef[k_const], cF[k_const], W,
-                                                S_terms, n)
-                    n_fact += nf
-                    z = Z.ravel().copy()
-                    z2 = np.empty_like(z)
-                    for k in range(k_const, N + 1):
-                        dot(Phi, z, out=z2)
-                        z2 += g
-                        z, z2 = z2, z
-                        if (k % stride == 0 or k == N) and not store(z.reshape(4, n)):
-                            break
+                if compiled is not None:
+                    self._steps_compiled(compiled, rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, cF @ fT,
+                                         changed, c_q, c_v)
+                else:
+                    self._steps_python(rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, cF, fT, changed,
+                                       k_const, c_q, c_v)
         except KeyboardInterrupt:
             rec.interrupt()  # keep the steps completed so far
         rec.Z = rec.Z[:, :, st.inv]                      # back to the system's order
-        return rec.output({"steps": N, "factorizations": n_fact, "step": h, "banded": banded,
-                           "band": (kl, ku) if banded else None,
-                           "constant_from_step": k_const if use_map else None})
+        return rec.output(stats)
+
+    @staticmethod
+    def _steps_compiled(kernel, rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, F, changed, c_q, c_v):
+        """Steps 1 … N by the compiled loop of `affine_kernel`, counting factorisations in `stats`."""
+        N, n, kl, ku = t.size - 1, st.n, st.kl, st.ku
+        S_band = st.band_terms(np.concatenate([system.M[None], c_v * system.C_terms, c_q * system.K_terms]))
+        # terms whose coefficient never changes (M, the constant stiffness) are summed once
+        fixed = np.all(s_coef == s_coef[0], axis=0)
+        S_base = s_coef[0, fixed] @ S_band[fixed]
+        s_coef, S_band = s_coef[:, ~fixed], S_band[~fixed]
+        K_band = st.band_terms(system.K_terms, lapack=False).reshape(-1, n, kl + ku + 1)
+        C_band = st.band_terms(system.C_terms, lapack=False).reshape(-1, n, kl + ku + 1)
+        lu, piv = np.zeros((n, st.ldab)), np.zeros(n, dtype=np.int32)
+        # fresh C-ordered, writeable copies: one compiled specialisation serves every call
+        s_coef, S_band, cK, cC, F = (np.array(x, dtype=float, order="C") for x in (s_coef, S_band, cK, cC, F))
+        stride = int(rec.save_every)
+        chunk = 256 * stride                    # steps per call: guard checks, progress and Ctrl-C in between
+        for k0 in range(1, N + 1, chunk):
+            k1 = min(k0 + chunk, N + 1)
+            k, rows, status, nf = kernel.affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK,
+                                                      K_band, cC, C_band, F, changed, kl, ku, lu, piv,
+                                                      stats["factorizations"] > 0, rec.Z, rec.rows)
+            stats["factorizations"] += nf
+            rec.rows = rows
+            if status == kernel.SINGULAR:
+                rec.fail(rows, "the effective matrix is singular (zero pivot in its LU factorisation)", time_=t[k])
+            elif status == kernel.NONFINITE:
+                rec.fail(rows, "the state became non-finite (overflow)", time_=t[k])
+            if status != kernel.OK or not rec.check():
+                break
+
+    def _steps_python(self, rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, cF, fT, changed, k_const, c_q, c_v):
+        """Steps 1 … N as a Python loop over LAPACK/BLAS calls, counting factorisations in `stats`.
+
+        From step `k_const` on nothing changes and, for small systems, the step is then the linear
+        map z ← Φ z + g (one matrix-vector product).
+        """
+        N, n = t.size - 1, st.n
+        banded, kl, ku = st.banded, st.kl, st.ku
+        C_terms, K_terms = st.permuted(system.C_terms), st.permuted(system.K_terms)
+        fT = system.f_terms[:, st.perm]
+        nc, nk = cC.shape[1], cK.shape[1]
+        # residual r_k = f_k − C_k q̇* − K_k q* = f_k − e_k · (W [q*; q̇*]) with W the stacked K_j and C_j
+        W = np.zeros(((nk + nc) * n, 2 * n))
+        W[: nk * n, :n] = K_terms.reshape(nk * n, n)
+        W[nk * n :, n:] = C_terms.reshape(nc * n, n)
+        e_coef = np.hstack([cK, cC])
+        # effective matrix S_k = M + c_v Σ cC_j C_j + c_q Σ cK_j K_j = Σ_i s_ki S_i; dense terms are stored
+        # transposed so that a reshaped row of a batch is S_k in Fortran order (no copy for LAPACK)
+        S_stack = np.concatenate([st.permuted(system.M)[None], c_v * C_terms, c_q * K_terms])
+        S_terms = np.ascontiguousarray(S_stack.transpose(0, 2, 1)).reshape(-1, n * n)
+        if banded:
+            ldab, rows = st.ldab, kl + ku + 1
+            S_band = st.band_terms(np.concatenate([system.M[None], c_v * system.C_terms, c_q * system.K_terms]))
+            K_band = st.band_terms(system.K_terms, lapack=False)
+            C_band = st.band_terms(system.C_terms, lapack=False)
+        use_map = 4 * n <= 240 and N - k_const > 8 * n
+        corr_col = corr[:, None]
+        stride = rec.save_every
+        lu = piv = None
+        chunk = int(max(8, min(64, 131_072 // ((st.ldab if banded else n) * n))))  # a chunk's matrices stay in cache
+        k_end = k_const if use_map else N + 1
+        store, dot = rec.store, np.dot
+        Zs = np.empty((3, n))
+        for k0 in range(1, k_end, chunk):
+            k1 = min(k0 + chunk, k_end)
+            F = cF[k0:k1] @ fT
+            new = np.flatnonzero(changed[k0:k1])
+            slot = np.full(k1 - k0, -1)
+            slot[new] = np.arange(new.size)
+            if banded:
+                S_batch = s_coef[k0:k1][new] @ S_band if new.size else None
+                KB, CB = cK[k0:k1] @ K_band, cC[k0:k1] @ C_band
+            else:
+                S_batch = s_coef[k0:k1][new] @ S_terms if new.size else None
+            for j in range(k1 - k0):
+                k = k0 + j
+                dot(P, Z, out=Zs)                    # q*, q̇*, ã
+                if banded:
+                    r = dgbmv(n, n, kl, ku, -1.0, KB[j].reshape(n, rows).T, Zs[0], beta=1.0, y=F[j])
+                    r = dgbmv(n, n, kl, ku, -1.0, CB[j].reshape(n, rows).T, Zs[1], beta=1.0, y=r, overwrite_y=1)
+                else:
+                    r = F[j] - e_coef[k] @ (W @ Zs[:2].ravel()).reshape(nk + nc, n)
+                if slot[j] >= 0 or lu is None:
+                    if banded:
+                        Sk = S_batch[slot[j]] if slot[j] >= 0 else s_coef[k] @ S_band
+                        lu, piv, info = dgbtrf(Sk.reshape(n, ldab).T, kl, ku, overwrite_ab=1)
+                    else:
+                        Sk = S_batch[slot[j]] if slot[j] >= 0 else s_coef[k] @ S_terms
+                        lu, piv, info = dgetrf(Sk.reshape(n, n).T, overwrite_a=1)
+                    stats["factorizations"] += 1
+                    if info != 0:
+                        rec.fail(rec.rows, f"the effective matrix is singular (LAPACK info = {info})", time_=t[k])
+                        return
+                acc = dgbtrs(lu, kl, ku, r, piv)[0] if banded else dgetrs(lu, piv, r)[0]
+                Z[:3] = Zs + corr_col * acc
+                Z[3] = acc
+                if (k % stride == 0 or k == N) and not store(Z):
+                    return
+        if use_map:
+            Phi, g, nf = self._step_map(fT, P, corr, s_coef[k_const], e_coef[k_const], cF[k_const], W, S_terms, n)
+            stats["factorizations"] += nf
+            z = Z.ravel().copy()
+            z2 = np.empty_like(z)
+            for k in range(k_const, N + 1):
+                dot(Phi, z, out=z2)
+                z2 += g
+                z, z2 = z2, z
+                if (k % stride == 0 or k == N) and not store(z.reshape(4, n)):
+                    break
 
     @staticmethod
     def _step_map(f_terms, P, corr, s_row, e_row, f_row, W, S_terms, n):

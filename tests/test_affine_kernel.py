@@ -1,0 +1,147 @@
+"""The compiled step loop of the affine systems (`hubbeam.integrators.affine_kernel`).
+
+References from outside the code: LAPACK's banded LU (dgbtrf/dgbtrs, through scipy) for the
+factorisation written out in the kernel, and the Python-level loop of the same scheme (LAPACK
+and BLAS calls, itself checked against a textbook generalized-α in ``test_integrators.py``) for
+whole runs of the paper's models, including runs that fail.
+"""
+
+import numpy as np
+import pytest
+from scipy.linalg.lapack import dgbtrf, dgbtrs
+
+import hubbeam as hb
+from hubbeam.analyses.dynamics import simulate_prescribed
+from hubbeam.integrators import AffineSystem, GeneralizedAlpha, Newmark, time_grid
+from hubbeam.integrators.alpha import compiled_steps
+from hubbeam.motion import SpinUp
+
+affine_kernel = pytest.importorskip("hubbeam.integrators.affine_kernel")
+
+
+def band_storage(A, kl, ku):
+    """A in LAPACK's gbtrf storage, row j = column j (shape (n, 2 kl + ku + 1))."""
+    n = A.shape[0]
+    ab = np.zeros((n, 2 * kl + ku + 1))
+    for j in range(n):
+        for i in range(max(0, j - ku), min(n, j + kl + 1)):
+            ab[j, kl + ku + i - j] = A[i, j]
+    return ab
+
+
+def random_band(rng, n, kl, ku):
+    A = rng.normal(size=(n, n))
+    i, j = np.indices((n, n))
+    A[(i - j > kl) | (j - i > ku)] = 0.0
+    return A
+
+
+@pytest.mark.parametrize("n, kl, ku", [(30, 5, 5), (12, 1, 3), (9, 3, 0), (8, 0, 2), (7, 6, 6), (1, 0, 0), (40, 2, 7)])
+def test_band_lu_and_solve_are_lapacks(n, kl, ku):
+    rng = np.random.default_rng(n + 10 * kl + 100 * ku)
+    A = random_band(rng, n, kl, ku)             # normal entries: rows get interchanged
+    ab = band_storage(A, kl, ku)
+    piv = np.zeros(n, dtype=np.int32)
+    assert affine_kernel.band_lu(ab, kl, ku, piv) == 0
+    lu, lpiv, info = dgbtrf(band_storage(A, kl, ku).T, kl, ku)
+    assert info == 0 and np.array_equal(piv, lpiv)
+    assert np.allclose(ab, lu.T, rtol=0, atol=1e-12 * np.abs(lu).max())
+    b = rng.normal(size=n)
+    bp = np.zeros(2 * kl + ku + n + kl)
+    bp[kl + ku : kl + ku + n] = b
+    affine_kernel.band_solve(ab, kl, ku, piv, bp)
+    x = bp[kl + ku : kl + ku + n]
+    assert np.allclose(x, dgbtrs(lu, kl, ku, b, lpiv)[0], rtol=1e-10, atol=1e-12)
+    assert np.allclose(A @ x, b, atol=1e-10 * np.abs(A).max() * np.abs(x).max())
+
+
+def test_band_lu_reports_the_zero_pivot_like_lapack():
+    A = np.diag([2.0, 1.0, 0.0, 3.0]) + np.diag([1.0, 1.0, 0.0], 1)
+    ab = band_storage(A, 1, 1)
+    info_k = affine_kernel.band_lu(ab, 1, 1, np.zeros(4, dtype=np.int32))
+    info_l = dgbtrf(band_storage(A, 1, 1).T, 1, 1)[2]
+    assert info_k == info_l == 3
+
+
+@pytest.fixture
+def python_loop(monkeypatch):
+    def run(fn):
+        monkeypatch.setenv("HUBBEAM_JIT", "0")
+        try:
+            return fn()
+        finally:
+            monkeypatch.setenv("HUBBEAM_JIT", "1")
+    return run
+
+
+@pytest.mark.parametrize("disc, save_every", [(hb.FEM(10), 1), (hb.FEM(10), 7), (hb.AMM(5), 1), (hb.NSPIM(21), 3),
+                                               (hb.RPIM(11), 1)])
+def test_compiled_loop_equals_the_python_loop_on_the_paper_spinup(disc, save_every, python_loop):
+    m = hb.HubBeamModel(hb.paper_beam(), hb.Hub(), disc)
+    law = SpinUp(10.0, 15.0)
+
+    def run():
+        return simulate_prescribed(m, law, 20.0, dt=0.01, save_every=save_every)
+
+    a, b = run(), python_loop(run)
+    assert a.stats["compiled"] and not b.stats["compiled"]
+    assert np.array_equal(a.t, b.t)
+    for name in ("y", "y_dot", "tip_w2", "tip_u1"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.allclose(x, y, rtol=0, atol=1e-9 * np.abs(y).max()), name
+    assert a.stats["factorizations"] <= b.stats["factorizations"] + 1
+
+
+def test_compiled_loop_reports_the_zero_order_divergence_like_the_python_loop(python_loop):
+    m = hb.HubBeamModel(hb.paper_beam(E_factor=0.1), hb.Hub(), hb.FEM(10), coupling="zero-order")
+
+    def run():
+        with pytest.raises(hb.SimulationDiverged) as exc:
+            simulate_prescribed(m, SpinUp(10.0, 15.0), 20.0)
+        return exc.value.partial
+
+    a, b = run(), python_loop(run)
+    assert a.t[-1] == b.t[-1] and 0 < a.t[-1] < 20
+    assert a.status == b.status
+
+
+def singular_at(step, h=0.5):
+    """ẍ + k(t) x = 1 whose Newmark effective matrix 1 − k h²/4 is exactly zero at one step."""
+    c_q = h * h / 4
+
+    def coefficients(t):
+        cK = np.where(np.isclose(t, step * h), -1.0 / c_q, 1.0)[:, None]
+        return np.zeros((t.size, 1)), cK, np.ones((t.size, 1))
+
+    return AffineSystem(M=np.eye(1), C_terms=np.zeros((1, 1, 1)), K_terms=np.ones((1, 1, 1)), f_terms=np.ones((1, 1)),
+                        coefficients=coefficients)
+
+
+@pytest.mark.parametrize("jit", ["1", "0"])
+def test_a_singular_effective_matrix_stops_the_run_at_that_step(jit, monkeypatch):
+    monkeypatch.setenv("HUBBEAM_JIT", jit)
+    t, _ = time_grid(10.0, 0.5)
+    out = Newmark().integrate_affine(singular_at(6), t, [0.0], [0.0])
+    assert not out.complete and "singular" in out.failure
+    assert out.failure_time == t[6] and out.t[-1] == t[5]
+
+
+@pytest.mark.parametrize("jit", ["1", "0"])
+def test_overflow_stops_the_run_where_the_state_becomes_non_finite(jit, monkeypatch):
+    """ẍ − 10⁴ x = 0 grows by ~e^{100} per unit time: it overflows within 10 s."""
+    monkeypatch.setenv("HUBBEAM_JIT", jit)
+    system = AffineSystem(M=np.eye(1), C_terms=np.zeros((1, 1, 1)), K_terms=-1e4 * np.ones((1, 1, 1)),
+                          f_terms=np.zeros((1, 1)), coefficients=lambda t: (np.zeros((t.size, 1)), np.ones((t.size, 1)),
+                                                                            np.zeros((t.size, 1))))
+    t, _ = time_grid(10.0, 0.01)
+    out = GeneralizedAlpha().integrate_affine(system, t, [1.0], [0.0])
+    assert not out.complete and "non-finite" in out.failure
+    assert 0 < out.failure_time < 10 and np.all(np.isfinite(out.q))
+    assert out.t[-1] < out.failure_time
+
+
+def test_hubbeam_jit_zero_selects_the_python_loop(monkeypatch):
+    monkeypatch.setenv("HUBBEAM_JIT", "0")
+    assert compiled_steps() is None
+    monkeypatch.setenv("HUBBEAM_JIT", "1")
+    assert compiled_steps() is affine_kernel
