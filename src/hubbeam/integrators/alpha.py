@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,6 +56,10 @@ from .structure import MatrixStructure
 STALL_FACTOR = 1e3
 
 
+#: why `affine_kernel` could not be imported (set on the first failure; the fallback is then used quietly)
+_KERNEL_IMPORT_ERROR = ""
+
+
 def compiled_steps():
     """The compiled step loop `affine_kernel.affine_steps`, or None.
 
@@ -63,11 +68,15 @@ def compiled_steps():
     round-off, ~3× slower on the paper's models). numba is imported here, on first use, so that
     ``import hubbeam`` stays quick.
     """
-    if os.environ.get("HUBBEAM_JIT", "1").strip() == "0":
+    global _KERNEL_IMPORT_ERROR
+    if os.environ.get("HUBBEAM_JIT", "1").strip() == "0" or _KERNEL_IMPORT_ERROR:
         return None
     try:
         from . import affine_kernel
-    except ImportError:   # pragma: no cover - numba is a dependency; this keeps a broken install usable
+    except Exception as exc:   # pragma: no cover - numba missing, or no writable cache for it
+        _KERNEL_IMPORT_ERROR = f"{type(exc).__name__}: {exc}"
+        warnings.warn(f"hubbeam: the compiled step loop is unavailable ({_KERNEL_IMPORT_ERROR}); "
+                      f"using the Python-level loop (same results, ~3x slower)", RuntimeWarning, stacklevel=2)
         return None
     return affine_kernel
 
