@@ -185,8 +185,7 @@ class AlphaScheme(Integrator):
                                        k_const, c_q, c_v)
         except KeyboardInterrupt:
             rec.interrupt()  # keep the steps completed so far
-        rec.Z = rec.Z[:, :, st.inv]                      # back to the system's order
-        return rec.output(stats)
+        return rec.output(stats, order=st.inv)           # back to the system's order
 
     @staticmethod
     def _steps_compiled(kernel, rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, F, changed, c_q, c_v):

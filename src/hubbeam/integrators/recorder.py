@@ -75,7 +75,8 @@ class _Recorder:
         """Mark the run as stopped by Ctrl-C: the rows stored so far (each a completed step) are kept."""
         self.interrupted = True
 
-    def output(self, stats) -> IntegrationOutput:
+    def output(self, stats, order=None) -> IntegrationOutput:
+        """The saved states as an `IntegrationOutput`; `order` (shape (n,)) reorders the coordinates."""
         if self.failure is None:
             self.check()
         interrupted = self.interrupted and self.failure is None
@@ -84,7 +85,8 @@ class _Recorder:
             self.failure_time = float(self.t[self.rows - 1] if self.rows else self.t[0])
         r = self.rows
         Z = self.Z[:r]
-        return IntegrationOutput(t=self.t[:r].copy(), q=Z[:, 0].copy(), v=Z[:, 1].copy(), a=Z[:, 3].copy(),
+        q, v, a = (Z[:, i][:, order] if order is not None else Z[:, i].copy() for i in (0, 1, 3))
+        return IntegrationOutput(t=self.t[:r].copy(), q=q, v=v, a=a,
                                  complete=self.failure is None, failure=self.failure,
                                  failure_time=self.failure_time, stats=stats, interrupted=interrupted)
 
