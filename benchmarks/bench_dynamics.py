@@ -11,7 +11,8 @@
 2. The step sweep behind the default step: FEM-10 at Ω0 = 10 and 20 rad/s.
 3. ρ∞ of generalized-α: its effect on the amplitude at the default step.
 4. Torque-driven 20 s runs (paper eq. 33, τ0 = 1, 10, 50 N m, J_oh = 10 kg m², a = 0) for every
-   method at the paper's settings, and the Radau baseline for FEM-10.
+   method at the paper's settings (compiled loop and Python-level loop), and the Radau baseline
+   for FEM-10.
 
 Run:  .venv/bin/python benchmarks/bench_dynamics.py [--quick] [--blas-threads N] [--repeats R]
 
@@ -167,16 +168,18 @@ def rho_sweep():
 def torque_table(repeats, quick):
     print(f"\n=== 4. Torque-driven, tau = tau0 sin(2 pi t / 10 s) for t <= 10 s, 0-{T_END:g} s, J_oh = {HUB_INERTIA:g} kg m^2, "
           f"a = 0, dt = {DEFAULT_DT_TORQUE:g} s ===")
-    print(f"{'model':>9} {'tau0':>5} {'wall':>8} {'Newton/step':>11} {'peak|w2|[m]':>12}  status")
+    print(f"{'model':>9} {'tau0':>5} {'wall':>8} {'py-loop':>8} {'Newton/step':>11} {'peak|w2|[m]':>12}  status")
     for disc in paper_models():
         m = hb.HubBeamModel(hb.paper_beam(), hb.Hub(inertia=HUB_INERTIA), disc)
         for tau0 in (1.0, 10.0, 50.0):
             try:
                 t, h = timed(lambda: simulate_torque(m, SineTorquePulse(tau0, 10.0), T_END), repeats)
+                t_py = timed(lambda: python_loop(lambda: simulate_torque(m, SineTorquePulse(tau0, 10.0), T_END)),
+                             1 if quick else repeats)[0]
                 status = h.status
             except hb.SimulationDiverged as exc:
-                t, h, status = np.nan, exc.partial, exc.partial.status
-            print(f"{disc.label:>9} {tau0:5g} {t:7.3f}s {h.stats.get('newton_iterations_mean', np.nan):11.2f} "
+                t, t_py, h, status = np.nan, np.nan, exc.partial, exc.partial.status
+            print(f"{disc.label:>9} {tau0:5g} {t:7.3f}s {t_py:7.3f}s {h.stats.get('newton_iterations_mean', np.nan):11.2f} "
                   f"{np.abs(h.tip_w2).max():12.5f}  {status[:60]}")
     if quick:
         return

@@ -50,7 +50,8 @@ import scipy.linalg
 from ..errors import ParameterError, SimulationDiverged
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 
-from ..integrators import AffineSystem, Guard, Integrator, MatrixStructure, NonlinearProblem, get_integrator, time_grid
+from ..integrators import (AffineSystem, CompiledSteps, Guard, Integrator, MatrixStructure, NonlinearProblem,
+                           get_integrator, time_grid)
 from ..linalg import quadratic_form
 from ..model import HubBeamModel
 from ..motion import MotionLaw, TorqueLaw, as_motion, as_torque
@@ -419,7 +420,8 @@ class TorqueDrivenProblem(NonlinearProblem):
     Written with the prescribed-motion matrices (module docstring) so that each residual and
     tangent costs a handful of matrix–vector products; `residual` equals
     ``model.mass_matrix(A, B) @ q̈ − model.generalized_forces(...)`` and `derivatives` equals
-    the model's tangents (`mass_matrix_product_jacobian`, `force_jacobians`).
+    the model's tangents (`mass_matrix_product_jacobian`, `force_jacobians`). With numba the
+    generalized-α family steps it by the compiled loop of `torque_kernel` (same formulas).
     """
 
     def __init__(self, model: HubBeamModel, torque: TorqueLaw):
@@ -513,6 +515,25 @@ class TorqueDrivenProblem(NonlinearProblem):
         Rq[0, 1:] = 2 * thdd * p + self.KaT @ ydd + 2 * thd * (self.Kc @ yd)
         Rq[1:, 1:] = self.K0 - thd * thd * self.Kc + thdd * self.Ka
         return Ra, Rv, Rq
+
+    def compiled_alpha_steps(self):
+        """The compiled loop of `torque_kernel` bound to this problem's matrices (None without numba)."""
+        try:
+            from . import torque_kernel
+        except ImportError:   # pragma: no cover - numba is a dependency
+            return None
+        st, ny = self.structure, self.ny
+        terms = np.stack([self.M, self.Cg, self.K0, self.Kc, self.Ka])
+        Tb = st.band_terms(terms, lapack=False).reshape(5, ny, st.kl + st.ku + 1)
+        S_band = st.band_terms(terms).reshape(5, ny, st.ldab)
+        fc, fa = np.ascontiguousarray(self.fc[st.perm]), np.ascontiguousarray(self.fa[st.perm])
+        J0, kl, ku = float(self.J0), int(st.kl), int(st.ku)
+
+        def run(k0, k1, N, stride, Z, P, corr, D, rtol, atol, max_iter, near, group, n_groups, out, row, counts):
+            return torque_kernel.torque_steps(k0, k1, N, stride, Z, P, corr, D[:, 0].copy(), Tb, S_band, fc, fa, J0,
+                                              kl, ku, group, n_groups, rtol, atol, max_iter, near, out, row, counts)
+
+        return CompiledSteps(perm=np.concatenate([[0], 1 + st.perm]), run=run)
 
     def acceleration(self, d, q, v):
         y, yd, p, c, m11 = self._parts(q, v)

@@ -28,11 +28,14 @@ Modules:
   derivation and the choice of ρ∞;
 - `affine_kernel` — the compiled (numba) step loop of the scheme for affine systems, with its
   banded LU; imported on first use;
+- `newton_kernel` — compiled pieces of a step with Newton iterations (predictor, convergence
+  test, correction) for the compiled loops of nonlinear problems
+  (`NonlinearProblem.compiled_alpha_steps`, e.g. `hubbeam.analyses.torque_kernel`);
 - `ivp` — `SolveIVP` (scipy Radau/BDF) and its recording helpers;
 - `registry` — `INTEGRATORS`, `get_integrator`.
 """
 
-from .problems import INTERRUPTED, AffineSystem, Guard, IntegrationOutput, NonlinearProblem, time_grid
+from .problems import INTERRUPTED, AffineSystem, CompiledSteps, Guard, IntegrationOutput, NonlinearProblem, time_grid
 from .structure import MatrixStructure
 from .base import Integrator
 from .alpha import AlphaScheme, GeneralizedAlpha, Newmark, near_newton_limit
@@ -49,6 +52,7 @@ __all__ = [
     "get_integrator",
     "AffineSystem",
     "NonlinearProblem",
+    "CompiledSteps",
     "Guard",
     "IntegrationOutput",
     "MatrixStructure",

@@ -29,11 +29,15 @@ Newton's method with the consistent tangent ∂R/∂q̈ + c_v ∂R/∂q̇ + c_q 
 
 Affine systems are stepped by the compiled loop of `affine_kernel` (FEM-10 spin-up: ~3 µs a
 step) when numba is available, otherwise by a Python-level loop over LAPACK/BLAS calls (~11 µs a
-step); both compute the same scheme, and the tests hold them to each other.
+step). Nonlinear problems that offer a compiled loop (`NonlinearProblem.compiled_alpha_steps`,
+built from `newton_kernel`) are stepped by it, the others by the Python-level Newton loop below.
+Each compiled loop computes the same scheme as its Python-level twin, and the tests hold them to
+each other.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
 import warnings
@@ -60,24 +64,32 @@ STALL_FACTOR = 1e3
 _KERNEL_IMPORT_ERROR = ""
 
 
-def compiled_steps():
-    """The compiled step loop `affine_kernel.affine_steps`, or None.
+def jit_enabled() -> bool:
+    """Whether the compiled (numba) step loops are used: numba imports and ``HUBBEAM_JIT`` is not ``0``.
 
-    None if numba cannot be imported or the environment variable ``HUBBEAM_JIT`` is ``0``; the
-    affine systems are then stepped by the Python-level loop (same scheme, same results to
-    round-off, ~3× slower on the paper's models). numba is imported here, on first use, so that
-    ``import hubbeam`` stays quick.
+    Otherwise the integrators step in Python (same scheme, same results to round-off, 3–10×
+    slower on the paper's models). numba is imported here, on first use, so that
+    ``import hubbeam`` stays quick; if it cannot be, one warning says why.
     """
     global _KERNEL_IMPORT_ERROR
     if os.environ.get("HUBBEAM_JIT", "1").strip() == "0" or _KERNEL_IMPORT_ERROR:
-        return None
+        return False
     try:
-        from . import affine_kernel
+        for module in ("affine_kernel", "newton_kernel"):
+            importlib.import_module(f"{__package__}.{module}")
     except Exception as exc:   # pragma: no cover - numba missing, or no writable cache for it
         _KERNEL_IMPORT_ERROR = f"{type(exc).__name__}: {exc}"
-        warnings.warn(f"hubbeam: the compiled step loop is unavailable ({_KERNEL_IMPORT_ERROR}); "
-                      f"using the Python-level loop (same results, ~3x slower)", RuntimeWarning, stacklevel=2)
+        warnings.warn(f"hubbeam: the compiled step loops are unavailable ({_KERNEL_IMPORT_ERROR}); "
+                      f"stepping in Python (same results, slower)", RuntimeWarning, stacklevel=2)
+        return False
+    return True
+
+
+def compiled_steps():
+    """The module `affine_kernel` of the compiled step loop for affine systems, or None (see `jit_enabled`)."""
+    if not jit_enabled():
         return None
+    from . import affine_kernel
     return affine_kernel
 
 
@@ -210,11 +222,13 @@ class AlphaScheme(Integrator):
                                                       stats["factorizations"] > 0, rec.Z, rec.rows)
             stats["factorizations"] += nf
             rec.rows = rows
+            if not rec.check():                 # the guard first: a bound crossed before a failure is its cause
+                break
             if status == kernel.SINGULAR:
                 rec.fail(rows, "the effective matrix is singular (zero pivot in its LU factorisation)", time_=t[k])
-            elif status == kernel.NONFINITE:
+                break
+            if status == kernel.NONFINITE:
                 rec.fail(rows, "the state became non-finite (overflow)", time_=t[k])
-            if status != kernel.OK or not rec.check():
                 break
 
     def _steps_python(self, rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, cF, fT, changed, k_const, c_q, c_v):
@@ -278,7 +292,8 @@ class AlphaScheme(Integrator):
                         lu, piv, info = dgetrf(Sk.reshape(n, n).T, overwrite_a=1)
                     stats["factorizations"] += 1
                     if info != 0:
-                        rec.fail(rec.rows, f"the effective matrix is singular (LAPACK info = {info})", time_=t[k])
+                        if rec.check():
+                            rec.fail(rec.rows, f"the effective matrix is singular (LAPACK info = {info})", time_=t[k])
                         return
                 acc = dgbtrs(lu, kl, ku, r, piv)[0] if banded else dgetrs(lu, piv, r)[0]
                 Z[:3] = Zs + corr_col * acc
@@ -332,6 +347,9 @@ class AlphaScheme(Integrator):
         Z[0], Z[1] = q0, v0
         Z[3] = problem.acceleration(D[0], Z[0], Z[1])
         Z[2] = Z[3]
+        stepper = problem.compiled_alpha_steps() if jit_enabled() else None
+        if stepper is not None:
+            return self._newton_compiled(stepper, t, h, Z, P, corr, D, starts, guard, save_every, progress)
         rec = _Recorder(t, n, save_every, guard, progress)
         rec.store(Z)
         stride = rec.save_every
@@ -379,7 +397,8 @@ class AlphaScheme(Integrator):
                     near_limit += it >= near
                     max_it = max(max_it, it)
                     if not ok:
-                        rec.fail(rec.rows, why, time_=t[k])
+                        if rec.check():         # a bound crossed before the failure is its cause
+                            rec.fail(rec.rows, why, time_=t[k])
                         break
                     Z[:3] = Zs + corr_col * x
                     Z[3] = x
@@ -387,10 +406,52 @@ class AlphaScheme(Integrator):
                         break
         except KeyboardInterrupt:
             rec.interrupt()  # keep the steps completed so far
-        return rec.output({"steps": N, "step": h, "newton_iterations": total_it,
+        return rec.output({"steps": N, "step": h, "compiled": False, "newton_iterations": total_it,
                            "newton_iterations_max": max_it,
                            "newton_iterations_mean": total_it / max(steps_done, 1),
                            "newton_max_iter": max_iter, "newton_steps_near_limit": int(near_limit)})
+
+    def _newton_compiled(self, stepper, t, h, Z, P, corr, D, starts, guard, save_every, progress):
+        """`integrate_nonlinear` by the problem's compiled loop (`NonlinearProblem.compiled_alpha_steps`)."""
+        from . import newton_kernel as nk
+
+        N, n = t.size - 1, Z.shape[1]
+        perm = np.asarray(stepper.perm, dtype=np.int64)
+        inv = np.argsort(perm)
+        group = np.repeat(np.arange(starts.size), np.diff(np.append(starts, n)))[perm].astype(np.int64)
+        Zw = np.ascontiguousarray(Z[:, perm])
+        rec = _Recorder(t, n, save_every, _PermutedGuard(guard, inv), progress)
+        rec.store(Zw)
+        max_iter = int(self.newton_max_iter)
+        counts = np.zeros(4, dtype=np.int64)       # iterations, most in a step, steps, steps near the limit
+        why = {nk.SINGULAR: "the Newton matrix is singular (zero pivot in its LU factorisation, or a zero "
+                            "Schur complement of the border)",
+               nk.NONFINITE: "the Newton iterate became non-finite",
+               nk.NOT_CONVERGED: f"Newton's method did not converge in {max_iter} iterations"}
+        D = np.array(D, dtype=float, order="C")
+        stride = int(rec.save_every)
+        chunk = 256 * stride                        # steps per call: guard checks, progress and Ctrl-C in between
+        try:
+            with np.errstate(all="ignore"):
+                for k0 in range(1, N + 1, chunk):
+                    k1 = min(k0 + chunk, N + 1)
+                    k, rows, status = stepper.run(k0, k1, N, stride, Zw, P, corr, D, float(self.newton_rtol),
+                                                  float(self.newton_atol), max_iter, near_newton_limit(max_iter),
+                                                  group, int(starts.size), rec.Z, rec.rows, counts)
+                    rec.rows = rows
+                    # the guard sees the steps before a Newton failure first: a bound crossed there is the cause
+                    if not rec.check():
+                        break
+                    if status != nk.OK:
+                        rec.fail(rows, why[status], time_=t[k])
+                        break
+        except KeyboardInterrupt:
+            rec.interrupt()  # keep the steps completed so far
+        total_it, max_it, steps_done, near_limit = (int(c) for c in counts)
+        return rec.output({"steps": N, "step": h, "compiled": True, "newton_iterations": total_it,
+                           "newton_iterations_max": max_it,
+                           "newton_iterations_mean": total_it / max(steps_done, 1),
+                           "newton_max_iter": max_iter, "newton_steps_near_limit": near_limit}, order=inv)
 
 
 @dataclass(frozen=True)

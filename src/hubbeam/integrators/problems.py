@@ -136,11 +136,42 @@ class NonlinearProblem(ABC):
         lu, piv, info = dgetrf(self.tangent(d, q, v, a, c_q, c_v), overwrite_a=1)
         return (lambda r: dgetrs(lu, piv, r)[0]), info
 
+    def compiled_alpha_steps(self) -> "CompiledSteps | None":
+        """A compiled loop of generalized-α steps with Newton iterations for this problem, or None.
+
+        The default is None: the integrator then iterates in Python with `residual` and
+        `factor_tangent`. A problem that offers one must iterate exactly as
+        `AlphaScheme.integrate_nonlinear` does (the tests hold the two to each other).
+        """
+        return None
+
     def acceleration(self, d, q, v) -> np.ndarray:
         """q̈ solving R(q, q̇, q̈) = 0 (R is affine in q̈); shape (n,)."""
         zero = np.zeros(self.n)
         Ra = self.derivatives(d, q, v, zero)[0]
         return np.linalg.solve(Ra, -self.residual(d, q, v, zero))
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledSteps:
+    """A problem's compiled loop of generalized-α steps (see `NonlinearProblem.compiled_alpha_steps`).
+
+    Attributes
+    ----------
+    perm : ndarray of int, shape (n,)
+        The loop's order of the coordinates: its coordinate i is the problem's perm[i].
+    run : callable
+        ``run(k0, k1, N, stride, Z, P, corr, D, rtol, atol, max_iter, near, group, n_groups, out, row,
+        counts) -> (k, row, status)``: steps k0 … k1 − 1 from the state rows Z (4, n) in the loop's
+        order, with the scheme's predictor P (3, 4) and corrections corr (3,), the time data D
+        (N + 1, p), Newton's tolerances, iteration limit and near-limit count, the test's group of
+        each coordinate; it saves states into out (m, 4, n) from row `row` and accumulates
+        (iterations, most in a step, steps, steps near the limit) in counts (int64, (4,)).
+        `status` is a `newton_kernel` status code.
+    """
+
+    perm: np.ndarray
+    run: object = field(repr=False)
 
 
 class Guard(ABC):

@@ -1,9 +1,11 @@
-"""The compiled step loop of the affine systems (`hubbeam.integrators.affine_kernel`).
+"""The compiled step loops: affine systems (`integrators.affine_kernel`) and the torque-driven
+system (`analyses.torque_kernel` with `integrators.newton_kernel`).
 
 References from outside the code: LAPACK's banded LU (dgbtrf/dgbtrs, through scipy) for the
-factorisation written out in the kernel, and the Python-level loop of the same scheme (LAPACK
-and BLAS calls, itself checked against a textbook generalized-α in ``test_integrators.py``) for
-whole runs of the paper's models, including runs that fail.
+factorisation written out in the kernel, and the Python-level loops of the same scheme (LAPACK
+and BLAS calls; the affine one checked against a textbook generalized-α in
+``test_integrators.py``, the torque-driven one against conservation laws and the locked-hub limit
+in ``test_dynamics.py``) for whole runs of the paper's models, including runs that fail.
 """
 
 import numpy as np
@@ -11,10 +13,10 @@ import pytest
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 import hubbeam as hb
-from hubbeam.analyses.dynamics import simulate_prescribed
+from hubbeam.analyses.dynamics import simulate_prescribed, simulate_torque
 from hubbeam.integrators import AffineSystem, GeneralizedAlpha, Newmark, time_grid
-from hubbeam.integrators.alpha import compiled_steps
-from hubbeam.motion import SpinUp
+from hubbeam.integrators.alpha import compiled_steps, jit_enabled
+from hubbeam.motion import SineTorquePulse, SpinUp
 
 affine_kernel = pytest.importorskip("hubbeam.integrators.affine_kernel")
 
@@ -140,8 +142,50 @@ def test_overflow_stops_the_run_where_the_state_becomes_non_finite(jit, monkeypa
     assert out.t[-1] < out.failure_time
 
 
-def test_hubbeam_jit_zero_selects_the_python_loop(monkeypatch):
+def test_hubbeam_jit_zero_selects_the_python_loops(monkeypatch):
     monkeypatch.setenv("HUBBEAM_JIT", "0")
-    assert compiled_steps() is None
+    assert compiled_steps() is None and not jit_enabled()
     monkeypatch.setenv("HUBBEAM_JIT", "1")
-    assert compiled_steps() is affine_kernel
+    assert compiled_steps() is affine_kernel and jit_enabled()
+
+
+# ------------------------------------------------------------------------------------ torque-driven
+@pytest.mark.parametrize("disc", [hb.FEM(10), hb.AMM(3), hb.RPIM(11), hb.NSPIM(21)])
+def test_compiled_torque_loop_equals_the_python_loop(disc, python_loop):
+    """τ0 = 50 N m (the paper's largest torque, peak tip deflection ~1.2 m): a strongly nonlinear run."""
+    m = hb.HubBeamModel(hb.paper_beam(), hb.Hub(inertia=10.0), disc)
+
+    def run():
+        return simulate_torque(m, SineTorquePulse(50.0, 10.0), 20.0, save_every=2)
+
+    a, b = run(), python_loop(run)
+    assert a.stats["compiled"] and not b.stats["compiled"]
+    assert np.array_equal(a.t, b.t)
+    for name in ("theta", "theta_dot", "y", "tip_w2", "tip_u1"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.allclose(x, y, rtol=0, atol=1e-8 * np.abs(y).max()), name
+    assert abs(a.stats["newton_iterations"] / b.stats["newton_iterations"] - 1) < 0.01
+    assert a.stats["newton_iterations_max"] <= b.stats["newton_iterations_max"] + 1
+
+
+def test_compiled_torque_loop_reports_the_model_breakdown_like_the_python_loop(python_loop):
+    """J_oh = 1 kg m², τ0 = 50 N m: the first-order model's mass matrix loses definiteness (~2 s)."""
+    m = hb.HubBeamModel(hb.paper_beam(), hb.Hub(inertia=1.0), hb.FEM(10))
+
+    def run():
+        with pytest.raises(hb.SimulationDiverged) as exc:
+            simulate_torque(m, SineTorquePulse(50.0, 10.0), 20.0)
+        return exc.value
+
+    a, b = run(), python_loop(run)
+    assert a.partial.t[-1] == b.partial.t[-1] and 1.0 < a.partial.t[-1] < 3.0
+    assert "positive definiteness" in str(a) and "positive definiteness" in str(b)
+    assert a.partial.status == b.partial.status
+
+
+def test_compiled_torque_loop_reports_newton_failure():
+    m = hb.HubBeamModel(hb.paper_beam(), hb.Hub(inertia=10.0), hb.FEM(4))
+    with pytest.raises(hb.SimulationDiverged) as exc:
+        simulate_torque(m, SineTorquePulse(10.0, 10.0), 2.0, integrator_options={"newton_max_iter": 1})
+    assert exc.value.partial.stats["compiled"]
+    assert "did not converge in 1 iterations" in str(exc.value)

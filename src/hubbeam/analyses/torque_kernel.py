@@ -1,0 +1,205 @@
+"""The compiled (numba) generalized-α/Newton loop of the torque-driven system (`TorqueDrivenProblem`).
+
+Each Newton iteration of the torque-driven system costs a few banded products, one banded LU
+and two banded solves on the paper's models (FEM-10: 30 beam coordinates, band 5), so the
+Python-level iteration is bound by the cost of its ~20 calls (~60 µs) rather than by its
+arithmetic. This loop does the same iterations compiled: the residual and the Newton matrix of
+`TorqueDrivenProblem` (same formulas, documented there), the θ border eliminated around the
+banded LU of the y–y block as in `TorqueDrivenProblem.factor_tangent`, and the scheme's
+predictor, Newton test and correction from `hubbeam.integrators.newton_kernel`.
+
+The beam coordinates are in the order of the problem's `MatrixStructure` (banded; identity
+order for dense methods), all matrices in band storage: terms of products A[i, j] at
+``[term, j, ku + i − j]``, terms of the y–y block of the Newton matrix in LU storage.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..integrators.affine_kernel import band_lu, band_solve
+from ..integrators.newton_kernel import NOT_CONVERGED, OK, SINGULAR, correct_and_save, newton_test, predict
+
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+#: indices of the product terms: M, Cg, K0, Kc, Ka
+M_, CG, K0, KC, KA = 0, 1, 2, 3, 4
+
+
+@_jit
+def _band_product(Tb, m, kl, ku, x, alpha, out):
+    """out += alpha · T_m x for the band term T_m = Tb[m]; x, out shape (n,)."""
+    n = x.size
+    w = kl + ku + 1
+    for j in range(n):
+        xj = alpha * x[j]
+        if xj != 0.0:
+            for d in range(max(0, ku - j), min(w, n + ku - j)):     # A[i, j], i = j − ku + d
+                out[j - ku + d] += Tb[m, j, d] * xj
+
+
+@_jit
+def _band_product_t(Tb, m, kl, ku, x, alpha, out):
+    """out += alpha · T_mᵀ x; x, out shape (n,)."""
+    n = x.size
+    w = kl + ku + 1
+    for j in range(n):
+        s = 0.0
+        for d in range(max(0, ku - j), min(w, n + ku - j)):
+            s += Tb[m, j, d] * x[j - ku + d]
+        out[j] += alpha * s
+
+
+@_jit
+def _dot(a, b):
+    s = 0.0
+    for i in range(a.size):
+        s += a[i] * b[i]
+    return s
+
+
+@_jit
+def _solve_into(lu, kl, ku, piv, r, bp, x):
+    """x = Tyy⁻¹ r through the padded work vector bp."""
+    n = r.size
+    kv = kl + ku
+    for i in range(bp.size):
+        bp[i] = 0.0
+    for i in range(n):
+        bp[kv + i] = r[i]
+    band_solve(lu, kl, ku, piv, bp)
+    for i in range(n):
+        x[i] = bp[kv + i]
+
+
+@_jit
+def torque_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, fc, fa, J0, kl, ku, group, n_groups,
+                 rtol, atol, max_iter, near, out, row, counts):
+    """Steps k0 … k1 − 1 of generalized-α with Newton iterations for the torque-driven system.
+
+    Parameters
+    ----------
+    k0, k1, N, stride : int
+        Steps k0 … k1 − 1 of a run of N steps; states saved at k % stride == 0 and at k == N.
+    Z : ndarray, shape (4, 1 + ny)
+        Rows q, q̇, a, q̈ of (θ, y) at step k0 − 1, y in the working order (updated in place).
+    P, corr : ndarray, shapes (3, 4), (3,)
+        The scheme's predictor and corrections (c_q, c_v, c_a).
+    tau : ndarray, shape (N + 1,)
+        τ(t_k) [N m].
+    Tb : ndarray, shape (5, ny, kl + ku + 1)
+        M, Cg, K0, Kc, Ka in band storage for products.
+    S_band : ndarray, shape (5, ny, 2 kl + ku + 1)
+        The same terms in `band_lu` storage.
+    fc, fa : ndarray, shape (ny,)
+    J0 : float
+        J_oh + J2 [kg m²].
+    group : ndarray of int, shape (1 + ny,); n_groups : int
+        The Newton test's groups of coordinates.
+    rtol, atol, max_iter, near
+        Newton's tolerances, iteration limit and the count from which a step is "near the limit".
+    out : ndarray, shape (m, 4, 1 + ny); row : int
+        Saved states and the next row to fill.
+    counts : ndarray of int64, shape (4,)
+        Iterations in all, most in one step, steps done, steps near the limit (accumulated).
+
+    Returns
+    -------
+    k : int
+        The step reached (k1 if all went well, else the step that failed).
+    row : int
+    status : int
+        `newton_kernel` status: OK, SINGULAR, NONFINITE or NOT_CONVERGED.
+    """
+    n = Z.shape[1]
+    ny = n - 1
+    c_q, c_v = corr[0], corr[1]
+    kv = kl + ku
+    Zs = np.empty((3, n))
+    x, dx, acc_n = np.empty(n), np.empty(n), np.empty(n)
+    y, yd = np.empty(ny), np.empty(ny)
+    p, c, Ry, row_t, col, u, w = (np.empty(ny), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(ny),
+                                  np.empty(ny), np.empty(ny))
+    tmp = np.empty(ny)
+    bp = np.zeros(kv + ny + kl)
+    lu = np.empty((ny, S_band.shape[2]))
+    piv = np.empty(ny, dtype=np.int32)
+    scale = np.empty(n_groups)
+    coef = np.empty(5)
+    for k in range(k0, k1):
+        predict(P, Z, Zs)
+        for i in range(n):
+            x[i] = Z[3, i]
+            acc_n[i] = Z[3, i]
+        prev = np.inf
+        status = NOT_CONVERGED
+        it = 0
+        while it < max_iter:
+            it += 1
+            thd = Zs[1, 0] + c_v * x[0]
+            thdd = x[0]
+            for i in range(ny):
+                y[i] = Zs[0, 1 + i] + c_q * x[1 + i]
+                yd[i] = Zs[1, 1 + i] + c_v * x[1 + i]
+            # p = Kc y + fc, c = Ka y + fa, m11 = J0 + y·(p + fc)
+            for i in range(ny):
+                p[i] = fc[i]
+                c[i] = fa[i]
+            _band_product(Tb, KC, kl, ku, y, 1.0, p)
+            _band_product(Tb, KA, kl, ku, y, 1.0, c)
+            m11 = J0 + _dot(y, p) + _dot(y, fc)
+            p_yd = _dot(p, yd)
+            ydd = x[1:]
+            # residual R0 = m11 θ̈ + c·ÿ + 2 θ̇ p·ẏ − τ,  Ry = c θ̈ + M ÿ + θ̇ Cg ẏ + K0 y − θ̇² p
+            R0 = m11 * thdd + _dot(c, ydd) + 2.0 * thd * p_yd - tau[k]
+            for i in range(ny):
+                Ry[i] = c[i] * thdd - thd * thd * p[i]
+            _band_product(Tb, M_, kl, ku, ydd, 1.0, Ry)
+            _band_product(Tb, CG, kl, ku, yd, thd, Ry)
+            _band_product(Tb, K0, kl, ku, y, 1.0, Ry)
+            # Newton matrix [[t00, rowᵀ], [col, Tyy]]
+            t00 = m11 + 2.0 * c_v * p_yd
+            for i in range(ny):
+                row_t[i] = c[i] + (2.0 * c_v * thd + 2.0 * c_q * thdd) * p[i]
+                tmp[i] = 0.0
+            _band_product_t(Tb, KA, kl, ku, ydd, 1.0, tmp)
+            _band_product(Tb, KC, kl, ku, yd, 2.0 * thd, tmp)
+            for i in range(ny):
+                row_t[i] += c_q * tmp[i]
+                col[i] = c[i] - 2.0 * c_v * thd * p[i]
+            _band_product(Tb, CG, kl, ku, yd, c_v, col)
+            coef[0], coef[1], coef[2], coef[3], coef[4] = 1.0, c_v * thd, c_q, -c_q * thd * thd, c_q * thdd
+            for j in range(ny):
+                for i in range(S_band.shape[2]):
+                    s = 0.0
+                    for m in range(5):
+                        s += coef[m] * S_band[m, j, i]
+                    lu[j, i] = s
+            if band_lu(lu, kl, ku, piv) != 0:
+                status = SINGULAR
+                break
+            _solve_into(lu, kl, ku, piv, col, bp, u)
+            schur = t00 - _dot(row_t, u)
+            if not np.isfinite(schur) or schur == 0.0:
+                status = SINGULAR
+                break
+            _solve_into(lu, kl, ku, piv, Ry, bp, w)
+            dx[0] = (R0 - _dot(row_t, w)) / schur
+            for i in range(ny):
+                dx[1 + i] = w[i] - u[i] * dx[0]
+            for i in range(n):
+                x[i] -= dx[i]
+            status, err = newton_test(dx, x, acc_n, group, scale, rtol, atol, prev, it)
+            if status != NOT_CONVERGED:
+                break
+            prev = err
+        counts[0] += it
+        counts[1] = max(counts[1], it)
+        counts[2] += 1
+        if it >= near:
+            counts[3] += 1
+        if status != OK:
+            return k, row, status
+        row = correct_and_save(Z, Zs, corr, x, k, N, stride, out, row)
+    return k1, row, OK

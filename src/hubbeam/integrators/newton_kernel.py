@@ -1,0 +1,96 @@
+"""Compiled (numba) pieces of a generalized-α step with Newton iterations, for problem-specific loops.
+
+numba caches a compiled function only if it calls other compiled functions by name (not through
+arguments), so a problem with a compiled residual writes its own step loop (e.g.
+`hubbeam.analyses.torque_kernel`) and takes the scheme from here: the predictor, the Newton
+convergence test of `alpha.AlphaScheme.integrate_nonlinear` (the same rule, in the same
+order), the correction and the saving of a step. Status codes are shared by those loops.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .alpha import STALL_FACTOR
+
+#: status codes of a compiled Newton loop
+OK, SINGULAR, NONFINITE, NOT_CONVERGED = 0, 1, 2, 3
+
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@_jit
+def predict(P, Z, Zs):
+    """Zs[a] = Σ_b P[a, b] Z[b]: (q*, q̇*, ã) from (q, q̇, a, q̈); shapes (3, 4), (4, n), (3, n)."""
+    for a in range(3):
+        for i in range(Z.shape[1]):
+            Zs[a, i] = P[a, 0] * Z[0, i] + P[a, 1] * Z[1, i] + P[a, 2] * Z[2, i] + P[a, 3] * Z[3, i]
+
+
+@_jit
+def newton_test(dx, x, acc_n, group, scale, rtol, atol, prev, it):
+    """The Newton convergence test of `AlphaScheme.integrate_nonlinear` after iteration `it`.
+
+    Parameters
+    ----------
+    dx, x, acc_n : ndarray, shape (n,)
+        The increment just applied, the new iterate q̈ and q̈ of the previous step.
+    group : ndarray of int, shape (n,)
+        Group of each coordinate (coordinates measured in the same unit).
+    scale : ndarray, shape (n_groups,)
+        Workspace.
+    rtol, atol : float
+    prev : float
+        The error measure of the previous iteration (inf at the first).
+    it : int
+        Iteration number, from 1.
+
+    Returns
+    -------
+    status : int
+        OK (converged), NONFINITE, or NOT_CONVERGED (iterate again).
+    err : float
+        max_i |dx_i| / (rtol · max over the group of max(|x|, |acc_n|) + atol).
+    """
+    for g in range(scale.size):
+        scale[g] = 0.0
+    for i in range(x.size):
+        s = max(abs(x[i]), abs(acc_n[i]))
+        if s > scale[group[i]]:
+            scale[group[i]] = s
+    err = 0.0
+    for i in range(x.size):
+        e = abs(dx[i]) / (rtol * scale[group[i]] + atol)
+        if np.isnan(e):
+            return NONFINITE, e
+        if e > err:
+            err = e
+    rate = err / prev
+    # converged: the increment, or the error left after it as estimated from the observed
+    # contraction rate, is within tolerance; or it has stopped shrinking at the round-off floor
+    if err <= 1.0 or (it >= 2 and ((rate < 0.5 and err * rate / (1.0 - rate) <= 1.0)
+                                   or (err <= STALL_FACTOR and rate > 0.5))):
+        for i in range(x.size):
+            if not np.isfinite(x[i]):
+                return NONFINITE, err
+        return OK, err
+    if not np.isfinite(err):
+        return NONFINITE, err
+    return NOT_CONVERGED, err
+
+
+@_jit
+def correct_and_save(Z, Zs, corr, x, k, N, stride, out, row):
+    """Z ← (q* + c_q x, q̇* + c_v x, ã + c_a x, x) and, at a saved step, out[row] ← Z; returns the next row."""
+    for i in range(Z.shape[1]):
+        Z[0, i] = Zs[0, i] + corr[0] * x[i]
+        Z[1, i] = Zs[1, i] + corr[1] * x[i]
+        Z[2, i] = Zs[2, i] + corr[2] * x[i]
+        Z[3, i] = x[i]
+    if k % stride == 0 or k == N:
+        for a in range(4):
+            for i in range(Z.shape[1]):
+                out[row, a, i] = Z[a, i]
+        return row + 1
+    return row
