@@ -84,6 +84,10 @@ SIMULATE_COMMANDS = {
     "torque-amm-radau": ["simulate", "torque", "--tau0", "1", "--t-end", "2", "--method", "amm", "--n", "4",
                          "--integrator", "radau", "--rtol", "1e-7", "--dt", "0.02"],
     "spinup-exact": ["simulate", "spinup", "--omega", "4", "--t-end", "0.5", "--coupling", "exact", "--n", "4"],
+    "spinup-newmark-damped": ["simulate", "spinup", "--omega", "10", "--t-end", "2", "--integrator", "newmark",
+                              "--beta", "0.3025", "--gamma", "0.6"],
+    "torque-newton-options": ["simulate", "torque", "--tau0", "10", "--t-end", "2", "--hub-inertia", "5",
+                              "--newton-rtol", "1e-7", "--newton-max-iter", "6"],
 }
 
 
@@ -290,6 +294,25 @@ def test_energy_of_the_drift_check_is_the_models_energy():
         assert e == pytest.approx(ref, rel=1e-12)
     rel, t_from, what = energy_drift(case, h)
     assert t_from == pytest.approx(2.0) and what == "total energy" and rel < ENERGY_DRIFT_TOLERANCE
+
+
+def test_integrator_options_of_a_case_reach_the_integrator():
+    base = {"discretization": {"method": "fem", "n": 6}, "output": {"plots": False}}
+    case = Case.from_dict({**base, "analysis": {"type": "spinup", "omega0": 10.0, "t_end": 3.0},
+                           "integrator": {"name": "newmark", "beta": 0.3025, "gamma": 0.6}})
+    h = run_case(case).result
+    assert "beta=0.3025" in h.integrator and "gamma=0.6" in h.integrator
+    api = hb.simulate_prescribed(case.build_model(), hb.SpinUp(10.0), 3.0, integrator="newmark",
+                                 integrator_options={"beta": 0.3025, "gamma": 0.6})
+    assert np.array_equal(h.y, api.y)
+    plain = run_case(Case.from_dict({**base, "analysis": case.to_dict()["analysis"],
+                                     "integrator": {"name": "newmark"}})).result
+    assert not np.allclose(h.y, plain.y, rtol=1e-6, atol=0)      # γ > 1/2 damps: a different scheme ran
+    strict = Case.from_dict({**base, "hub": {"inertia": 10.0}, "analysis": {"type": "torque", "tau0": 10.0, "t_end": 1.0},
+                             "integrator": {"newton_max_iter": 1}})
+    assert strict.integrator["newton_max_iter"] == 1
+    out = run_case(strict)
+    assert out.exit_code == 3 and "did not converge in 1 iterations" in out.message
 
 
 def test_newton_near_its_limit_is_reported():

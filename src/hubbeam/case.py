@@ -18,7 +18,10 @@ type requires: ``omega0`` for spinup, ``tau0`` and ``[hub] inertia`` for torque)
     [integrator]      # spinup and torque only
     name = "generalized-alpha"    # | newmark | radau | bdf
     dt = 0.01         # s: the step (radau/bdf: the output spacing)
-    rho_inf = 0.9     # generalized-alpha only;  rtol, atol: radau/bdf only
+    rho_inf = 0.9     # generalized-alpha only;  beta = 0.25, gamma = 0.5: newmark only
+    newton_rtol = 1e-9   # generalized-alpha / newmark: Newton's test (newton_atol = 1e-12,
+                         # newton_max_iter = 12; used by the torque-driven and exact models)
+    rtol = 1e-6       # radau/bdf only, with atol = 1e-9
     [output]
     plots = true      # PNG plots;  save_every = 1, window = [15.0, 20.0]: spinup and torque only
 
@@ -49,6 +52,8 @@ BEAM_KEYS = ("L", "S", "I", "rho", "E", "E_factor")
 INTEGRATORS = ("generalized-alpha", "newmark", "radau", "bdf")
 #: integrators whose dt is only the output spacing (adaptive steps)
 ADAPTIVE = ("radau", "bdf")
+#: Newton's settings of the fixed-step integrators (generalized-alpha, newmark)
+NEWTON_KEYS = ("newton_rtol", "newton_atol", "newton_max_iter")
 
 #: per analysis type: its keys
 ANALYSIS_KEYS = {
@@ -71,9 +76,12 @@ def _defaults():
     """Defaults taken from the code that uses them, so a case file and the API always agree."""
     from .analyses.dynamics import DEFAULT_DT, DEFAULT_DT_TORQUE, DEFLECTION_LIMIT
     from .analyses.results import DEFAULT_WINDOW
-    from .integrators import GeneralizedAlpha, SolveIVP
+    from .integrators import GeneralizedAlpha, Newmark, SolveIVP
 
+    fields = GeneralizedAlpha.__dataclass_fields__
     return {
+        "newmark": {k: Newmark.__dataclass_fields__[k].default for k in ("beta", "gamma")},
+        "newton": {k: fields[k].default for k in NEWTON_KEYS},
         "dt": {"spinup": DEFAULT_DT, "torque": DEFAULT_DT_TORQUE},
         "deflection_limit": DEFLECTION_LIMIT,
         "window": list(DEFAULT_WINDOW),
@@ -107,7 +115,8 @@ class Case:
     params : dict
         The analysis' parameters with defaults filled in (None: not applicable).
     integrator : dict
-        ``name``, ``dt`` [s] and the integrator's options (``rho_inf``, or ``rtol`` and ``atol``),
+        ``name``, ``dt`` [s] and the integrator's options (``rho_inf`` or ``beta``, ``gamma``, and
+        Newton's ``newton_rtol``, ``newton_atol``, ``newton_max_iter``; or ``rtol`` and ``atol``),
         every default filled in (spinup and torque only; empty for modes).
     output : dict
         ``plots`` (bool), and for simulations ``save_every`` (int) and ``window`` ([t0, t1] s,
@@ -419,7 +428,7 @@ def _integrator(kind: str, integ: dict, w: str, params: dict) -> dict:
             raise ParameterError(f"{w}: a modes analysis integrates nothing; remove the [integrator] table")
         return {}
     dflt = _defaults()
-    check_keys(integ, ("name", "dt", "rho_inf", "rtol", "atol"), w)
+    check_keys(integ, ("name", "dt", "rho_inf", "beta", "gamma", "rtol", "atol") + NEWTON_KEYS, w)
     name = get_str(integ, "name", w, "generalized-alpha", choices=INTEGRATORS)
     dt = get_number(integ, "dt", w, dflt["dt"][kind], min=0, min_inclusive=False)
     out = {"name": name, "dt": dt}
@@ -427,6 +436,24 @@ def _integrator(kind: str, integ: dict, w: str, params: dict) -> dict:
         out["rho_inf"] = get_number(integ, "rho_inf", w, dflt["rho_inf"], min=0, max=1)
     elif "rho_inf" in integ:
         raise ParameterError(f"{w} rho_inf applies to the generalized-alpha integrator only, not to {name!r}")
+    if name == "newmark":
+        out["beta"] = get_number(integ, "beta", w, dflt["newmark"]["beta"], min=0, max=0.5, min_inclusive=False)
+        out["gamma"] = get_number(integ, "gamma", w, dflt["newmark"]["gamma"], min=0.5, max=1)
+    else:
+        for key in ("beta", "gamma"):
+            if key in integ:
+                raise ParameterError(f"{w} {key} applies to the newmark integrator only, not to {name!r}")
+    if name in ADAPTIVE:
+        for key in NEWTON_KEYS:
+            if key in integ:
+                raise ParameterError(f"{w} {key} applies to the fixed-step integrators (generalized-alpha, newmark) "
+                                     f"only, not to {name!r}")
+    else:
+        newton = dflt["newton"]
+        out["newton_rtol"] = get_number(integ, "newton_rtol", w, newton["newton_rtol"], min=0, max=0.1,
+                                        min_inclusive=False)
+        out["newton_atol"] = get_number(integ, "newton_atol", w, newton["newton_atol"], min=0)
+        out["newton_max_iter"] = get_int(integ, "newton_max_iter", w, newton["newton_max_iter"], min=1, max=100)
     if name in ADAPTIVE:
         out["rtol"] = get_number(integ, "rtol", w, dflt["rtol"], min=0, max=0.1, min_inclusive=False)
         out["atol"] = get_number(integ, "atol", w, dflt["atol"], min=0, min_inclusive=False)

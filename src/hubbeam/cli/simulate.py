@@ -73,6 +73,14 @@ def _add_run_options(p: argparse.ArgumentParser, default_dt: float) -> None:
                         f"radau/bdf (default: {default_dt:g})")
     r.add_argument("--rho-inf", type=float, default=None,
                    help="generalized-alpha: spectral radius at infinite frequency, in [0, 1] (default: 0.9)")
+    r.add_argument("--beta", type=float, default=None, help="newmark: beta, in (0, 0.5] (default: 0.25)")
+    r.add_argument("--gamma", type=float, default=None, help="newmark: gamma, in [0.5, 1] (default: 0.5)")
+    r.add_argument("--newton-rtol", type=float, default=None,
+                   help="generalized-alpha/newmark: Newton's relative tolerance on the accelerations, in (0, 0.1] "
+                        "(default: 1e-9; torque-driven and exact models)")
+    r.add_argument("--newton-max-iter", type=int, default=None,
+                   help="generalized-alpha/newmark: Newton iterations per step before the step fails, in [1, 100] "
+                        "(default: 12)")
     r.add_argument("--rtol", type=float, default=None, help="radau/bdf: relative tolerance (default: 1e-6)")
     r.add_argument("--atol", type=float, default=None, help="radau/bdf: absolute tolerance [SI] (default: 1e-9)")
     r.add_argument("--save-every", type=int, default=1, help="keep every k-th step in the history (default: 1)")
@@ -134,17 +142,24 @@ def _help(parser):
     return show
 
 
+#: integrator options of the command line: case-file key -> the integrators it applies to
+_INTEGRATOR_OPTIONS = {
+    "rho_inf": ("generalized-alpha",),
+    "beta": ("newmark",), "gamma": ("newmark",),
+    "newton_rtol": ("generalized-alpha", "newmark"), "newton_max_iter": ("generalized-alpha", "newmark"),
+    "rtol": ("radau", "bdf"), "atol": ("radau", "bdf"),
+}
+
+
 def _integrator_options(args) -> dict:
     opts = {}
-    if args.rho_inf is not None:
-        if args.integrator != "generalized-alpha":
-            raise ParameterError("--rho-inf applies to --integrator generalized-alpha only")
-        opts["rho_inf"] = args.rho_inf
-    for name in ("rtol", "atol"):
-        if getattr(args, name) is not None:
-            if args.integrator not in ("radau", "bdf"):
-                raise ParameterError(f"--{name} applies to --integrator radau or bdf only")
-            opts[name] = getattr(args, name)
+    for key, applies in _INTEGRATOR_OPTIONS.items():
+        value = getattr(args, key)
+        if value is None:
+            continue
+        if args.integrator not in applies:
+            raise ParameterError(f"--{key.replace('_', '-')} applies to --integrator {' or '.join(applies)} only")
+        opts[key] = value
     return opts
 
 
