@@ -273,7 +273,7 @@ def test_large_step_and_energy_drift_are_reported(tmp_path, capsys):
     assert main(["run", str(path)]) == 0
     err = capsys.readouterr().err
     assert "warning: step dt = 0.05 s is large for bending mode 3" in err
-    assert "warning: the total energy drifts by" in err
+    assert "warning: the total energy drifts by" in err and "try a smaller dt or rho_inf = 1" in err
     m = json.loads((tmp_path / "coarse-results" / "manifest.json").read_text())
     s = json.loads((tmp_path / "coarse-results" / "summary.json").read_text())
     assert m["warnings"] == s["warnings"] and len(m["warnings"]) == 2
@@ -298,11 +298,13 @@ def test_energy_of_the_drift_check_is_the_models_energy():
 
 def test_integrator_options_of_a_case_reach_the_integrator():
     base = {"discretization": {"method": "fem", "n": 6}, "output": {"plots": False}}
-    case = Case.from_dict({**base, "analysis": {"type": "spinup", "omega0": 10.0, "t_end": 3.0},
+    case = Case.from_dict({**base, "analysis": {"type": "spinup", "omega0": 10.0, "t_end": 17.0},
                            "integrator": {"name": "newmark", "beta": 0.3025, "gamma": 0.6}})
     h = run_case(case).result
     assert "beta=0.3025" in h.integrator and "gamma=0.6" in h.integrator
-    api = hb.simulate_prescribed(case.build_model(), hb.SpinUp(10.0), 3.0, integrator="newmark",
+    drift = [w for w in post_run_warnings(case, h) if "drifts" in w]
+    assert drift and drift[0].endswith("try a smaller dt or gamma = 0.5 (gamma > 0.5 damps)")
+    api = hb.simulate_prescribed(case.build_model(), hb.SpinUp(10.0), 17.0, integrator="newmark",
                                  integrator_options={"beta": 0.3025, "gamma": 0.6})
     assert np.array_equal(h.y, api.y)
     plain = run_case(Case.from_dict({**base, "analysis": case.to_dict()["analysis"],

@@ -367,9 +367,16 @@ def post_run_warnings(case: Case, history, *, check_step: bool = True):
     drift = energy_drift(case, history)
     if drift is not None and drift[0] > ENERGY_DRIFT_TOLERANCE:
         rel, t_from, what = drift
+        integ = case.integrator
+        if integ["name"] in ADAPTIVE:
+            remedy = "tighter rtol and atol"
+        elif integ["name"] == "newmark":
+            remedy = "a smaller dt" + (" or gamma = 0.5 (gamma > 0.5 damps)" if integ.get("gamma", 0.5) > 0.5 else "")
+        else:
+            remedy = "a smaller dt" + (" or rho_inf = 1" if integ.get("rho_inf", 1.0) < 1.0 else "")
         yield (f"the {what} drifts by {rel:.2g} (relative, max - min over mean) from t = {t_from:g} s on, where "
                f"it should be conserved (tolerance {ENERGY_DRIFT_TOLERANCE:g}): the integrator dissipates or "
-               f"the step is too large; try a smaller dt or rho_inf = 1")
+               f"the step is too large; try {remedy}")
     if check_step and case.analysis == "torque" and history.t.size:
         reached = float(np.max(np.abs(history.theta_dot)))
         if reached > abs(case.params["theta_dot0"]) * 1.01 + 1e-9:
