@@ -14,7 +14,7 @@ import numpy as np
 
 from .discretizations.base import Basis, Discretization
 from .errors import ParameterError
-from .linalg import quadratic_form
+from .linalg import as_operator, quadratic_form
 from .params import Beam, Hub
 
 __all__ = ["HubBeamModel", "COUPLINGS", "ALL_COUPLINGS", "make_model"]
@@ -143,6 +143,7 @@ class HubBeamModel:
         self.tip_x, self.tip_y, self.tip_slope = tip[0][0], tip[2][0], tip[3][0]
         for m in (self.M1, self.M2, self.K1, self.K2, self.G_first_order, self.H_L):
             m[:] = 0.5 * (m + m.T)  # exact symmetry (einsum round-off)
+        self._H_L_operator = as_operator(self.H_L)     # sparse for banded methods: tips of long histories
 
     # ------------------------------------------------------------------ sizes and labels
     @property
@@ -248,7 +249,7 @@ class HubBeamModel:
         """
         A, B = np.asarray(A), np.asarray(B)
         w1 = A @ self.tip_x
-        wc = -0.5 * quadratic_form(B, self.H_L)
+        wc = -0.5 * quadratic_form(B, self._H_L_operator)
         out = {"w1": w1, "wc": wc, "u1": w1 + wc, "w2": B @ self.tip_y}
         if B_dot is not None:
             out["w2_dot"] = np.asarray(B_dot) @ self.tip_y

@@ -52,7 +52,7 @@ from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from ..integrators import (AffineSystem, CompiledSteps, Guard, Integrator, MatrixStructure, NonlinearProblem,
                            get_integrator, time_grid)
-from ..linalg import quadratic_form
+from ..linalg import as_operator, quadratic_form
 from ..model import HubBeamModel
 from ..motion import MotionLaw, TorqueLaw, as_motion, as_torque
 from ..params import check_positive, check_real
@@ -80,7 +80,7 @@ class _TipGuard(Guard):
         na = model.na
         self.cx = model.tip_x
         self.cy = model.tip_y
-        self.H = model.H_L
+        self.H = _operators(model)["H_L"]
         self.sl_a = slice(offset, offset + na)
         self.sl_b = slice(offset + na, None)
 
@@ -128,12 +128,28 @@ def effective_hub_inertia(model: HubBeamModel, y: np.ndarray) -> np.ndarray:
     -------
     ndarray, shape (m,) [kg m²]
     """
-    P = model.prescribed_matrices
-    y = np.atleast_2d(y)
-    p = y @ P["K_c"] + P["f_c"]
-    c = y @ P["K_a"].T + P["f_a"]
-    m11 = model.hub.inertia + model.J2 + np.einsum("mi,mi->m", y, p + P["f_c"])
+    p, c, m11 = _hub_terms(model, np.atleast_2d(y))
     return m11 - np.einsum("mi,mi->m", c, c @ _mass_inverse(model))
+
+
+def _operators(model) -> dict:
+    """K_c, K_aᵀ, M, K0 and H(L) of `model` as `as_operator`s (sparse for banded methods), computed once."""
+    cached = getattr(model, "_dynamics_operators", None)
+    if cached is None:
+        P = model.prescribed_matrices
+        cached = {"K_c": as_operator(P["K_c"]), "K_a_T": as_operator(P["K_a"].T), "M": as_operator(P["M"]),
+                  "K0": as_operator(P["K0"]), "H_L": model._H_L_operator}
+        model._dynamics_operators = cached
+    return cached
+
+
+def _hub_terms(model, y):
+    """For each row of y (m, na + nb): p = K_c y + f_c, c = K_a y + f_a (the θ–y column of the mass
+    matrix) and m11 = J_oh + J2 + y·(p + f_c) (its θ–θ entry); shapes (m, n), (m, n), (m,)."""
+    P, ops = model.prescribed_matrices, _operators(model)
+    p = y @ ops["K_c"] + P["f_c"]                  # K_c is symmetric
+    c = y @ ops["K_a_T"] + P["f_a"]
+    return p, c, model.hub.inertia + model.J2 + np.einsum("mi,mi->m", y, p + P["f_c"])
 
 
 def total_energy(history: TimeHistory, rows=None) -> np.ndarray:
@@ -163,12 +179,10 @@ def total_energy(history: TimeHistory, rows=None) -> np.ndarray:
     if getattr(m, "coupling", None) == "exact":
         x = np.column_stack([history.theta[rows], y])
         return m.total_energy(x, np.column_stack([thd, yd]))
-    P = m.prescribed_matrices
-    p = y @ P["K_c"] + P["f_c"]
-    c = y @ P["K_a"].T + P["f_a"]
-    m11 = m.hub.inertia + m.J2 + np.einsum("mi,mi->m", y, p + P["f_c"])
-    T = 0.5 * (m11 * thd**2 + 2 * thd * np.einsum("mi,mi->m", c, yd) + quadratic_form(yd, P["M"]))
-    return T + 0.5 * quadratic_form(y, P["K0"])
+    ops = _operators(m)
+    p, c, m11 = _hub_terms(m, y)
+    T = 0.5 * (m11 * thd**2 + 2 * thd * np.einsum("mi,mi->m", c, yd) + quadratic_form(yd, ops["M"]))
+    return T + 0.5 * quadratic_form(y, ops["K0"])
 
 
 def _mass_inverse(model):
@@ -325,10 +339,7 @@ def _prescribed_system(model: HubBeamModel, motion: MotionLaw) -> AffineSystem:
 
 def _required_torque(model, thd, thdd, y, yd, ydd):
     """τ that makes the hub follow the prescribed motion: the θ row of SPEC.md §3; shape (m,)."""
-    P = model.prescribed_matrices
-    p = y @ P["K_c"] + P["f_c"]
-    c = y @ P["K_a"].T + P["f_a"]
-    m11 = model.hub.inertia + model.J2 + np.einsum("mi,mi->m", y, p + P["f_c"])
+    p, c, m11 = _hub_terms(model, y)
     return m11 * thdd + np.einsum("mi,mi->m", c, ydd) + 2 * thd * np.einsum("mi,mi->m", p, yd)
 
 
@@ -528,12 +539,14 @@ class TorqueDrivenProblem(NonlinearProblem):
         S_band = st.band_terms(terms).reshape(5, ny, st.ldab)
         fc, fa = np.ascontiguousarray(self.fc[st.perm]), np.ascontiguousarray(self.fa[st.perm])
         J0, kl, ku = float(self.J0), int(st.kl), int(st.ku)
+        perm = np.concatenate([[0], 1 + st.perm]).astype(np.int64)
 
         def run(k0, k1, N, stride, Z, P, corr, D, rtol, atol, max_iter, near, group, n_groups, out, row, counts):
             return torque_kernel.torque_steps(k0, k1, N, stride, Z, P, corr, D[:, 0].copy(), Tb, S_band, fc, fa, J0,
-                                              kl, ku, group, n_groups, rtol, atol, max_iter, near, out, row, counts)
+                                              kl, ku, group, n_groups, rtol, atol, max_iter, near, out, row, perm,
+                                              counts)
 
-        return CompiledSteps(perm=np.concatenate([[0], 1 + st.perm]), run=run)
+        return CompiledSteps(perm=perm, run=run)
 
     def acceleration(self, d, q, v):
         y, yd, p, c, m11 = self._parts(q, v)

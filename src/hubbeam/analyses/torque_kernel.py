@@ -75,7 +75,7 @@ def _solve_into(lu, kl, ku, piv, r, bp, x):
 
 @_jit
 def torque_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, fc, fa, J0, kl, ku, group, n_groups,
-                 rtol, atol, max_iter, near, out, row, counts):
+                 rtol, atol, max_iter, near, out, row, perm, counts):
     """Steps k0 … k1 − 1 of generalized-α with Newton iterations for the torque-driven system.
 
     Parameters
@@ -99,8 +99,10 @@ def torque_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, fc, fa, J0, kl,
         The Newton test's groups of coordinates.
     rtol, atol, max_iter, near
         Newton's tolerances, iteration limit and the count from which a step is "near the limit".
-    out : ndarray, shape (m, 4, 1 + ny); row : int
-        Saved states and the next row to fill.
+    out : ndarray, shape (4, m, 1 + ny); row : int
+        Saved states, in the problem's order (θ, A, B), and the next row to fill.
+    perm : ndarray of int, shape (1 + ny,)
+        Working coordinate i is the problem's coordinate perm[i].
     counts : ndarray of int64, shape (4,)
         Iterations in all, most in one step, steps done, steps near the limit (accumulated).
 
@@ -201,5 +203,5 @@ def torque_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, fc, fa, J0, kl,
             counts[3] += 1
         if status != OK:
             return k, row, status
-        row = correct_and_save(Z, Zs, corr, x, k, N, stride, out, row)
+        row = correct_and_save(Z, Zs, corr, x, k, N, stride, out, row, perm)
     return k1, row, OK

@@ -112,7 +112,7 @@ def band_solve(ab, kl, ku, piv, bp):
 
 @_jit
 def affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK, K_band, cC, C_band, F, changed,
-                 kl, ku, lu, piv, have_lu, out, row):
+                 kl, ku, lu, piv, have_lu, out, row, perm):
     """Steps k0 … k1 − 1 of the scheme of `alpha.AlphaScheme.integrate_affine`.
 
     Parameters
@@ -144,8 +144,10 @@ def affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK, K_ba
         The current factorisation (workspace, kept between calls).
     have_lu : bool
         Whether `lu`, `piv` hold the factorisation of S_{k0−1}.
-    out : ndarray, shape (m, 4, n)
-        Saved states; row `row` is the next to fill.
+    out : ndarray, shape (4, m, n)
+        Saved states (rows q, q̇, a, q̈ of each), in the system's order; row `row` is the next to fill.
+    perm : ndarray of int, shape (n,)
+        Working coordinate i is the system's coordinate perm[i].
 
     Returns
     -------
@@ -215,6 +217,6 @@ def affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK, K_ba
         if k % stride == 0 or k == N:
             for a in range(4):
                 for i in range(n):
-                    out[row, a, i] = Z[a, i]
+                    out[a, row, perm[i]] = Z[a, i]
             row += 1
     return k1, row, 0, n_fact

@@ -182,9 +182,11 @@ class AlphaScheme(Integrator):
         C0, K0 = np.tensordot(cC[0], C_terms, 1), np.tensordot(cK[0], K_terms, 1)
         Z[3] = scipy.linalg.cho_solve(scipy.linalg.cho_factor(M), cF[0] @ fT - C0 @ Z[1] - K0 @ Z[0])
         Z[2] = Z[3]
-        rec = _Recorder(t, n, save_every, guard if not banded else _PermutedGuard(guard, st.inv), progress)
-        rec.store(Z)
         compiled = compiled_steps()
+        # the compiled loop saves states in the system's order, the Python loop in the working order
+        in_order = compiled is not None or not banded
+        rec = _Recorder(t, n, save_every, guard if in_order else _PermutedGuard(guard, st.inv), progress)
+        rec.store(Z[:, st.inv] if compiled is not None else Z)
         stats = {"steps": N, "factorizations": 0, "step": h, "banded": banded, "band": (kl, ku) if banded else None,
                  "compiled": compiled is not None, "constant_from_step": k_const if k_const <= N else None}
         try:
@@ -197,7 +199,7 @@ class AlphaScheme(Integrator):
                                        k_const, c_q, c_v)
         except KeyboardInterrupt:
             rec.interrupt()  # keep the steps completed so far
-        return rec.output(stats, order=st.inv)           # back to the system's order
+        return rec.output(stats, order=None if in_order else st.inv)
 
     @staticmethod
     def _steps_compiled(kernel, rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, F, changed, c_q, c_v):
@@ -211,6 +213,7 @@ class AlphaScheme(Integrator):
         K_band = st.band_terms(system.K_terms, lapack=False).reshape(-1, n, kl + ku + 1)
         C_band = st.band_terms(system.C_terms, lapack=False).reshape(-1, n, kl + ku + 1)
         lu, piv = np.zeros((n, st.ldab)), np.zeros(n, dtype=np.int32)
+        perm = np.asarray(st.perm, dtype=np.int64)
         # fresh C-ordered, writeable copies: one compiled specialisation serves every call
         s_coef, S_band, cK, cC, F = (np.array(x, dtype=float, order="C") for x in (s_coef, S_band, cK, cC, F))
         stride = int(rec.save_every)
@@ -219,7 +222,7 @@ class AlphaScheme(Integrator):
             k1 = min(k0 + chunk, N + 1)
             k, rows, status, nf = kernel.affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK,
                                                       K_band, cC, C_band, F, changed, kl, ku, lu, piv,
-                                                      stats["factorizations"] > 0, rec.Z, rec.rows)
+                                                      stats["factorizations"] > 0, rec.Z, rec.rows, perm)
             stats["factorizations"] += nf
             rec.rows = rows
             if not rec.check():                 # the guard first: a bound crossed before a failure is its cause
@@ -417,11 +420,10 @@ class AlphaScheme(Integrator):
 
         N, n = t.size - 1, Z.shape[1]
         perm = np.asarray(stepper.perm, dtype=np.int64)
-        inv = np.argsort(perm)
         group = np.repeat(np.arange(starts.size), np.diff(np.append(starts, n)))[perm].astype(np.int64)
         Zw = np.ascontiguousarray(Z[:, perm])
-        rec = _Recorder(t, n, save_every, _PermutedGuard(guard, inv), progress)
-        rec.store(Zw)
+        rec = _Recorder(t, n, save_every, guard, progress)     # the loop saves states in the problem's order
+        rec.store(Z)
         max_iter = int(self.newton_max_iter)
         counts = np.zeros(4, dtype=np.int64)       # iterations, most in a step, steps, steps near the limit
         why = {nk.SINGULAR: "the Newton matrix is singular (zero pivot in its LU factorisation, or a zero "
@@ -451,7 +453,7 @@ class AlphaScheme(Integrator):
         return rec.output({"steps": N, "step": h, "compiled": True, "newton_iterations": total_it,
                            "newton_iterations_max": max_it,
                            "newton_iterations_mean": total_it / max(steps_done, 1),
-                           "newton_max_iter": max_iter, "newton_steps_near_limit": near_limit}, order=inv)
+                           "newton_max_iter": max_iter, "newton_steps_near_limit": near_limit})
 
 
 @dataclass(frozen=True)

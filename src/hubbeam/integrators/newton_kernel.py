@@ -81,8 +81,9 @@ def newton_test(dx, x, acc_n, group, scale, rtol, atol, prev, it):
 
 
 @_jit
-def correct_and_save(Z, Zs, corr, x, k, N, stride, out, row):
-    """Z ← (q* + c_q x, q̇* + c_v x, ã + c_a x, x) and, at a saved step, out[row] ← Z; returns the next row."""
+def correct_and_save(Z, Zs, corr, x, k, N, stride, out, row, perm):
+    """Z ← (q* + c_q x, q̇* + c_v x, ã + c_a x, x) and, at a saved step, out[:, row] ← Z in the problem's order
+    (working coordinate i is the problem's perm[i]); returns the next row."""
     for i in range(Z.shape[1]):
         Z[0, i] = Zs[0, i] + corr[0] * x[i]
         Z[1, i] = Zs[1, i] + corr[1] * x[i]
@@ -91,6 +92,6 @@ def correct_and_save(Z, Zs, corr, x, k, N, stride, out, row):
     if k % stride == 0 or k == N:
         for a in range(4):
             for i in range(Z.shape[1]):
-                out[row, a, i] = Z[a, i]
+                out[a, row, perm[i]] = Z[a, i]
         return row + 1
     return row

@@ -165,7 +165,8 @@ class CompiledSteps:
         counts) -> (k, row, status)``: steps k0 … k1 − 1 from the state rows Z (4, n) in the loop's
         order, with the scheme's predictor P (3, 4) and corrections corr (3,), the time data D
         (N + 1, p), Newton's tolerances, iteration limit and near-limit count, the test's group of
-        each coordinate; it saves states into out (m, 4, n) from row `row` and accumulates
+        each coordinate; it saves states into out (4, m, n), in the problem's order, from row `row`
+        and accumulates
         (iterations, most in a step, steps, steps near the limit) in counts (int64, (4,)).
         `status` is a `newton_kernel` status code.
     """

@@ -19,13 +19,14 @@ class _Recorder:
     """Preallocated storage of the saved states, with guard checks and progress every few rows.
 
     A state is a block of shape (4, n): rows q, q̇, a (the scheme's acceleration-like variable)
-    and q̈, so one assignment stores it.
+    and q̈. They are kept as `Z` of shape (4, m, n), so that q, q̇ and q̈ of the whole history
+    are contiguous (m, n) blocks that the output can hand over without a copy.
     """
 
     def __init__(self, t, n, save_every, guard, progress, check_rows=64):
         self.idx = _saved_indices(len(t) - 1, save_every)
         self.t = t[self.idx]
-        self.Z = np.empty((len(self.idx), 4, n))
+        self.Z = np.empty((4, len(self.idx), n))
         self.rows = 0          # rows filled
         self.checked = 0       # rows already checked
         self.guard, self.progress = guard, progress
@@ -37,7 +38,7 @@ class _Recorder:
 
     def store(self, Z) -> bool:
         """Store one state; returns False if the run must stop."""
-        self.Z[self.rows] = Z
+        self.Z[:, self.rows] = Z
         self.rows += 1
         if self.rows - self.checked >= self.check_rows:
             return self.check()
@@ -47,14 +48,14 @@ class _Recorder:
         lo, hi = self.checked, self.rows
         if hi <= lo:
             return self.failure is None
-        Z = self.Z[lo:hi]
-        bad = ~np.isfinite(Z).all(axis=(1, 2))
+        Z = self.Z[:, lo:hi]
+        bad = ~np.isfinite(Z).all(axis=(0, 2))
         first, reason = None, None
         if bad.any():
             first, reason = int(np.flatnonzero(bad)[0]), "the state became non-finite (overflow)"
         if self.guard is not None:
             upto = first if first is not None else hi - lo
-            hit = self.guard.check(self.t[lo : lo + upto], Z[:upto, 0], Z[:upto, 1]) if upto > 0 else None
+            hit = self.guard.check(self.t[lo : lo + upto], Z[0, :upto], Z[1, :upto]) if upto > 0 else None
             if hit is not None:
                 first, reason = hit
         if first is not None:
@@ -84,8 +85,8 @@ class _Recorder:
             self.failure = INTERRUPTED
             self.failure_time = float(self.t[self.rows - 1] if self.rows else self.t[0])
         r = self.rows
-        Z = self.Z[:r]
-        q, v, a = (Z[:, i][:, order] if order is not None else Z[:, i].copy() for i in (0, 1, 3))
+        Z = self.Z[:, :r]
+        q, v, a = (Z[i][:, order] if order is not None else Z[i] for i in (0, 1, 3))
         return IntegrationOutput(t=self.t[:r].copy(), q=q, v=v, a=a,
                                  complete=self.failure is None, failure=self.failure,
                                  failure_time=self.failure_time, stats=stats, interrupted=interrupted)
