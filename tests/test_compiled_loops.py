@@ -189,3 +189,29 @@ def test_compiled_torque_loop_reports_newton_failure():
         simulate_torque(m, SineTorquePulse(10.0, 10.0), 2.0, integrator_options={"newton_max_iter": 1})
     assert exc.value.partial.stats["compiled"]
     assert "did not converge in 1 iterations" in str(exc.value)
+
+
+# ------------------------------------------------------------------------------------ ANCF element sweep
+@pytest.mark.parametrize("axial", ["reduced", "full", "lobatto"])
+def test_compiled_ancf_sweep_equals_the_numpy_sweep(axial, monkeypatch):
+    """Element forces and tangents of a strongly deformed cable (random displacements of 5 % of L)."""
+    from hubbeam.exact.ancf import ANCFCable
+
+    cable = ANCFCable(8.0, 7, 2.0, 5e6, 60.0, axial=axial, bending_points=4)
+    u = 0.4 * np.random.default_rng(7).normal(size=cable.n_coords)
+    f1, K1 = cable._local(u, True)
+    monkeypatch.setenv("HUBBEAM_JIT", "0")
+    f0, K0 = cable._local(u, True)
+    assert np.allclose(f1, f0, rtol=0, atol=1e-13 * np.abs(f0).max())
+    assert np.allclose(K1, K0, rtol=0, atol=1e-13 * np.abs(K0).max())
+
+
+def test_exact_spinup_is_the_same_with_the_compiled_sweep(python_loop):
+    m = hb.make_model(hb.paper_beam(), hb.Hub(), hb.FEM(6), coupling="exact")
+
+    def run():
+        return simulate_prescribed(m, SpinUp(20.0, 15.0), 4.0, dt=0.01)
+
+    a, b = run(), python_loop(run)
+    assert np.allclose(a.tip_w2, b.tip_w2, rtol=0, atol=1e-9 * np.abs(b.tip_w2).max())
+    assert a.stats["newton_iterations"] == b.stats["newton_iterations"]

@@ -7,7 +7,8 @@
   steady rotating state;
 - `simulate_prescribed_exact`, `simulate_torque_exact` — time histories through hubbeam's
   integrator layer (`PrescribedExactProblem`, `TorqueExactProblem` are its residuals);
-- `ANCFCable` — the element layer (strains, f_int, K_t in full ANCF coordinates).
+- `ANCFCable` — the element layer (strains, f_int, K_t in full ANCF coordinates); its element sweep
+  runs compiled (`ancf_kernel`, numba) when the compiled loops are on.
 """
 
 from .ancf import AXIAL_RULES, ANCFCable

@@ -63,9 +63,10 @@ and r' = Σ_k S'_k E_k, r'' = Σ_k S''_k E_k on each element (E_k the element's 
 Per point, with z = (r', r'') = z_ref + B_g U_e (B_g the (4, 8) derivative operator, U_e the element
 displacement from the straight reference, z_ref = ((1, 0), 0)), the element vectors are
 Σ_g B_gᵀ ∂ψ/∂z and Σ_g B_gᵀ (∂²ψ/∂z²) B_g. Working with the displacement keeps small strains exact:
-ε = (2 d_x + |d|²)/(1 + |r'|), d = r' − (1, 0), has no cancellation. Everything is evaluated for
-all elements and points at once (matrix products over stacked points), and assembled by
-``np.bincount`` on precomputed index maps.
+ε = (2 d_x + |d|²)/(1 + |r'|), d = r' − (1, 0), has no cancellation. The element sweep runs as
+the compiled loop of `ancf_kernel` when numba is available (~10× faster), otherwise vectorised
+over all elements and points at once (matrix products over stacked points); the element
+vectors and matrices are assembled by ``np.bincount`` on precomputed index maps.
 """
 
 from __future__ import annotations
@@ -84,6 +85,16 @@ AXIAL_RULES = ("reduced", "full", "lobatto")
 
 #: rotation by +90° in the plane, J r = (−r_y, r_x)
 J2 = np.array([[0.0, -1.0], [1.0, 0.0]])
+
+
+def _compiled_sweep():
+    """`ancf_kernel.element_forces`, or None when the compiled loops are off (`integrators.alpha.jit_enabled`)."""
+    from ..integrators.alpha import jit_enabled
+
+    if not jit_enabled():
+        return None
+    from .ancf_kernel import element_forces
+    return element_forces
 
 
 def hermite(xi: np.ndarray, h: float, order: int = 0) -> np.ndarray:
@@ -311,6 +322,10 @@ class ANCFCable:
         and Σ_g B_gᵀ (∂²ψ/∂z²) B_g, ψ the weighted energy density of the point.
         """
         Ue = np.asarray(u, dtype=float)[self._elem]                          # (n, 8)
+        kernel = _compiled_sweep()
+        if kernel is not None:
+            fe, Ke = kernel(Ue, self._Ba3, self._Bb3, self._ES_wa, self._EI_wb, tangent)
+            return fe, (Ke if tangent else None)
         n = self.n_elements
         # bending: z = (r', r''), ψ = ½ EI w κ², κ = (r' × r'')/|r'|²
         zb = (Ue @ self._BbT).reshape(n, -1, 4)                               # (n, Gb, 4) displacement part
