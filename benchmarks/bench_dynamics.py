@@ -77,12 +77,22 @@ def python_loop(fn):
             os.environ["HUBBEAM_JIT"] = old
 
 
-def warm_up():
-    """Compile (or load from numba's cache) the step loop before anything is timed; returns its time."""
+def warm_up(seconds=1.0):
+    """Compile (or load from numba's cache) the step loops, then keep the machine busy for `seconds`
+    before anything is timed; returns the time of the first (compiling or loading) call.
+
+    On this 2-core machine the first ~0.1-0.2 s of work in a process run at about half speed
+    (measured: the first model timed took 20 ms a run, the same model 10 ms a few runs later),
+    which would otherwise be charged to whichever run is timed first.
+    """
     t0 = time.perf_counter()
-    m = hb.HubBeamModel(hb.paper_beam(), hb.Hub(), hb.FEM(2))
+    m = hb.HubBeamModel(hb.paper_beam(), hb.Hub(inertia=HUB_INERTIA), hb.FEM(4))
     simulate_prescribed(m, SpinUp(1.0, 1.0), 0.1)
-    return time.perf_counter() - t0
+    simulate_torque(m, SineTorquePulse(1.0, 1.0), 0.1)
+    first = time.perf_counter() - t0
+    while time.perf_counter() - t0 < seconds:
+        simulate_prescribed(m, SpinUp(10.0, 15.0), 20.0)
+    return first
 
 
 def timed(fn, repeats):
@@ -198,7 +208,8 @@ def main():
     args = ARGS or argparse.Namespace(quick=True, blas_threads=0, repeats=1)
     print(f"hubbeam {hb.__version__}; numpy {np.__version__}; BLAS threads: "
           f"{os.environ.get('OPENBLAS_NUM_THREADS', 'library default')}; methods: {', '.join(hb.available_methods())}")
-    print(f"compiling / loading the step loop: {warm_up():.2f} s (once per process; compiled once per install)")
+    print(f"compiling / loading the step loops: {warm_up():.2f} s (once per process; compiled once per install); "
+          f"then 1 s of warm-up runs")
     t0 = time.perf_counter()
     spinup_table(args.repeats, args.quick)
     if not args.quick:
