@@ -45,6 +45,8 @@ SPINUP_FIGURES = {
 }
 TABLES = {"table4": 10.0, "table5": 20.0}
 AMM_MODES = (3, 4, 5, 6, 7)
+#: claim (2): from this ratio of wall times on, more assumed modes "cost much more time"
+MUCH_MORE_TIME = 5.0
 
 
 class SpinupRuns:
@@ -236,7 +238,8 @@ def _table(ctx: Context, runs: SpinupRuns, tab: str) -> None:
     csv.append(f"converged_first_order_FEM{REF_ELEMENTS},,,{ref_amp:.10g},,0,{fmt(e_model, '.3f')},,,")
     csv.append(f"exact_ANCF{EXACT_ELEMENTS},,,{fmt(exact_amp, '.10g')},,,0,,,")
     ctx.write_text(f"{tab}.csv", "\n".join(csv) + "\n")
-    ctx.store[tab] = dict(results=results, ref_amp=ref_amp, fem_amp=fem_amp)
+    paper_amm_time = {n: paper_rows.get(f"amm{n}", {}).get("relative_time") for m, n in rows if m == "amm"}
+    ctx.store[tab] = dict(results=results, ref_amp=ref_amp, fem_amp=fem_amp, paper_amm_time=paper_amm_time)
     text = (f"Spin-up to Ω0 = {omega0:g} rad/s; steady-state amplitude = half the peak-to-peak of tip w2 over "
             f"15–20 s. Times are measured here: median of {repeats} run(s) of model assembly + integration "
             f"(dt = {runs.dt:g} s, generalized-α), relative to AMM-3 ({base * 1e3:.1f} ms). "
@@ -254,6 +257,7 @@ def _amm_errors(ctx: Context, tab: str) -> dict[int, tuple[float, float]]:
 
 def _spinup_claims(ctx: Context, runs: SpinupRuns, figs, tables) -> None:
     amm = {TABLES[t]: _amm_errors(ctx, t) for t in tables}
+    paper_time = {TABLES[t]: ctx.store[t].get("paper_amm_time", {}) for t in tables}
     amm = {o: e for o, e in amm.items() if 3 in e and max(e) > 3}
     if amm:
         parts, better, cheap = [], True, True
@@ -262,17 +266,21 @@ def _spinup_claims(ctx: Context, runs: SpinupRuns, figs, tables) -> None:
             monotone = all(e[a][0] > e[b][0] for a, b in zip(sorted(e), sorted(e)[1:]))
             better &= e[hi][0] < e[lo][0]
             ratio = e[hi][1] / e[lo][1]
-            cheap &= ratio < 2.0
+            cheap &= ratio < MUCH_MORE_TIME
+            pt = paper_time.get(omega0, {})
+            paper = (f"; paper {pt[hi] / pt[lo]:.3g}×" if pt.get(hi) and pt.get(lo) else "")
             parts.append(f"Ω0 = {omega0:g}: error " + ", ".join(f"AMM-{n} {v[0]:.2f} %" for n, v in sorted(e.items()))
                          + f" ({'falls with every added mode' if monotone else 'not monotone'}); "
-                           f"AMM-{hi} takes {ratio:.2f}× the time of AMM-{lo}")
+                           f"AMM-{hi} takes {ratio:.2f}× the time of AMM-{lo}{paper}")
         verdict = "holds" if not better and not cheap else ("does not hold" if better and cheap else "partly holds")
         ctx.claims.append(Claim(
             key="amm_more_modes",
             statement="(2) Adding assumed modes does not improve AMM and costs much more time (Tables 4-5).",
             verdict=verdict,
             evidence="Steady-amplitude error against the converged reference and median wall time: "
-                     + "; ".join(parts) + ".",
+                     + "; ".join(parts) + f". 'Much more time' is counted from {MUCH_MORE_TIME:g}× "
+                     f"(the matrices are assembled once, so a run's cost grows only with the LU of a "
+                     f"2k × 2k dense matrix per step).",
         ))
     if len(amm) > 1:
         errs = [(o, e[3][0]) for o, e in sorted(amm.items())]
