@@ -206,12 +206,18 @@ def test_compiled_ancf_sweep_equals_the_numpy_sweep(axial, monkeypatch):
     assert np.allclose(K1, K0, rtol=0, atol=1e-13 * np.abs(K0).max())
 
 
-def test_exact_spinup_is_the_same_with_the_compiled_sweep(python_loop):
-    m = hb.make_model(hb.paper_beam(), hb.Hub(), hb.FEM(6), coupling="exact")
+@pytest.mark.parametrize("n_elements, hub_radius", [(6, 0.0), (16, 0.5), (2, 0.0)])
+def test_compiled_exact_spinup_equals_the_python_loop(n_elements, hub_radius, python_loop):
+    """The compiled loop of `exact.prescribed_kernel` (banded; dense for 2 elements) against the
+    Python-level Newton loop with the numpy element sweep, on a large-deflection spin-up."""
+    m = hb.make_model(hb.paper_beam(E_factor=0.1), hb.Hub(radius=hub_radius), hb.FEM(n_elements), coupling="exact")
 
     def run():
-        return simulate_prescribed(m, SpinUp(20.0, 15.0), 4.0, dt=0.01)
+        return simulate_prescribed(m, SpinUp(4.0, 15.0), 6.0, dt=0.01, save_every=3)
 
     a, b = run(), python_loop(run)
-    assert np.allclose(a.tip_w2, b.tip_w2, rtol=0, atol=1e-9 * np.abs(b.tip_w2).max())
+    assert a.stats["compiled"] and not b.stats["compiled"]
+    for name in ("y", "tip_w2", "tip_u1"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.allclose(x, y, rtol=0, atol=1e-9 * np.abs(y).max()), name
     assert a.stats["newton_iterations"] == b.stats["newton_iterations"]

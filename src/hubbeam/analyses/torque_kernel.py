@@ -18,59 +18,14 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..integrators.affine_kernel import band_lu, band_solve
-from ..integrators.newton_kernel import NOT_CONVERGED, OK, SINGULAR, correct_and_save, newton_test, predict
+from ..integrators.affine_kernel import band_lu, band_product, band_product_t, band_solve_into, dot
+from ..integrators.newton_kernel import (NOT_CONVERGED, OK, SINGULAR, count_step, correct_and_save, newton_update,
+                                         start_step)
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 #: indices of the product terms: M, Cg, K0, Kc, Ka
 M_, CG, K0, KC, KA = 0, 1, 2, 3, 4
-
-
-@_jit
-def _band_product(Tb, m, kl, ku, x, alpha, out):
-    """out += alpha · T_m x for the band term T_m = Tb[m]; x, out shape (n,)."""
-    n = x.size
-    w = kl + ku + 1
-    for j in range(n):
-        xj = alpha * x[j]
-        if xj != 0.0:
-            for d in range(max(0, ku - j), min(w, n + ku - j)):     # A[i, j], i = j − ku + d
-                out[j - ku + d] += Tb[m, j, d] * xj
-
-
-@_jit
-def _band_product_t(Tb, m, kl, ku, x, alpha, out):
-    """out += alpha · T_mᵀ x; x, out shape (n,)."""
-    n = x.size
-    w = kl + ku + 1
-    for j in range(n):
-        s = 0.0
-        for d in range(max(0, ku - j), min(w, n + ku - j)):
-            s += Tb[m, j, d] * x[j - ku + d]
-        out[j] += alpha * s
-
-
-@_jit
-def _dot(a, b):
-    s = 0.0
-    for i in range(a.size):
-        s += a[i] * b[i]
-    return s
-
-
-@_jit
-def _solve_into(lu, kl, ku, piv, r, bp, x):
-    """x = Tyy⁻¹ r through the padded work vector bp."""
-    n = r.size
-    kv = kl + ku
-    for i in range(bp.size):
-        bp[i] = 0.0
-    for i in range(n):
-        bp[kv + i] = r[i]
-    band_solve(lu, kl, ku, piv, bp)
-    for i in range(n):
-        x[i] = bp[kv + i]
 
 
 @_jit
@@ -130,10 +85,7 @@ def torque_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, fc, fa, J0, kl,
     scale = np.empty(n_groups)
     coef = np.empty(5)
     for k in range(k0, k1):
-        predict(P, Z, Zs)
-        for i in range(n):
-            x[i] = Z[3, i]
-            acc_n[i] = Z[3, i]
+        start_step(P, Z, Zs, x, acc_n)
         prev = np.inf
         status = NOT_CONVERGED
         it = 0
@@ -148,29 +100,29 @@ def torque_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, fc, fa, J0, kl,
             for i in range(ny):
                 p[i] = fc[i]
                 c[i] = fa[i]
-            _band_product(Tb, KC, kl, ku, y, 1.0, p)
-            _band_product(Tb, KA, kl, ku, y, 1.0, c)
-            m11 = J0 + _dot(y, p) + _dot(y, fc)
-            p_yd = _dot(p, yd)
+            band_product(Tb, KC, kl, ku, y, 1.0, p)
+            band_product(Tb, KA, kl, ku, y, 1.0, c)
+            m11 = J0 + dot(y, p) + dot(y, fc)
+            p_yd = dot(p, yd)
             ydd = x[1:]
             # residual R0 = m11 θ̈ + c·ÿ + 2 θ̇ p·ẏ − τ,  Ry = c θ̈ + M ÿ + θ̇ Cg ẏ + K0 y − θ̇² p
-            R0 = m11 * thdd + _dot(c, ydd) + 2.0 * thd * p_yd - tau[k]
+            R0 = m11 * thdd + dot(c, ydd) + 2.0 * thd * p_yd - tau[k]
             for i in range(ny):
                 Ry[i] = c[i] * thdd - thd * thd * p[i]
-            _band_product(Tb, M_, kl, ku, ydd, 1.0, Ry)
-            _band_product(Tb, CG, kl, ku, yd, thd, Ry)
-            _band_product(Tb, K0, kl, ku, y, 1.0, Ry)
+            band_product(Tb, M_, kl, ku, ydd, 1.0, Ry)
+            band_product(Tb, CG, kl, ku, yd, thd, Ry)
+            band_product(Tb, K0, kl, ku, y, 1.0, Ry)
             # Newton matrix [[t00, rowᵀ], [col, Tyy]]
             t00 = m11 + 2.0 * c_v * p_yd
             for i in range(ny):
                 row_t[i] = c[i] + (2.0 * c_v * thd + 2.0 * c_q * thdd) * p[i]
                 tmp[i] = 0.0
-            _band_product_t(Tb, KA, kl, ku, ydd, 1.0, tmp)
-            _band_product(Tb, KC, kl, ku, yd, 2.0 * thd, tmp)
+            band_product_t(Tb, KA, kl, ku, ydd, 1.0, tmp)
+            band_product(Tb, KC, kl, ku, yd, 2.0 * thd, tmp)
             for i in range(ny):
                 row_t[i] += c_q * tmp[i]
                 col[i] = c[i] - 2.0 * c_v * thd * p[i]
-            _band_product(Tb, CG, kl, ku, yd, c_v, col)
+            band_product(Tb, CG, kl, ku, yd, c_v, col)
             coef[0], coef[1], coef[2], coef[3], coef[4] = 1.0, c_v * thd, c_q, -c_q * thd * thd, c_q * thdd
             for j in range(ny):
                 for i in range(S_band.shape[2]):
@@ -181,26 +133,20 @@ def torque_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, fc, fa, J0, kl,
             if band_lu(lu, kl, ku, piv) != 0:
                 status = SINGULAR
                 break
-            _solve_into(lu, kl, ku, piv, col, bp, u)
-            schur = t00 - _dot(row_t, u)
+            band_solve_into(lu, kl, ku, piv, col, bp, u)
+            schur = t00 - dot(row_t, u)
             if not np.isfinite(schur) or schur == 0.0:
                 status = SINGULAR
                 break
-            _solve_into(lu, kl, ku, piv, Ry, bp, w)
-            dx[0] = (R0 - _dot(row_t, w)) / schur
+            band_solve_into(lu, kl, ku, piv, Ry, bp, w)
+            dx[0] = (R0 - dot(row_t, w)) / schur
             for i in range(ny):
                 dx[1 + i] = w[i] - u[i] * dx[0]
-            for i in range(n):
-                x[i] -= dx[i]
-            status, err = newton_test(dx, x, acc_n, group, scale, rtol, atol, prev, it)
+            status, err = newton_update(dx, x, acc_n, group, scale, rtol, atol, prev, it)
             if status != NOT_CONVERGED:
                 break
             prev = err
-        counts[0] += it
-        counts[1] = max(counts[1], it)
-        counts[2] += 1
-        if it >= near:
-            counts[3] += 1
+        count_step(counts, it, near)
         if status != OK:
             return k, row, status
         row = correct_and_save(Z, Zs, corr, x, k, N, stride, out, row, perm)

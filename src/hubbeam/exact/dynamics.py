@@ -32,7 +32,7 @@ import numpy as np
 
 from ..analyses.results import TimeHistory, interrupted, run_status
 from ..errors import ParameterError, SimulationDiverged
-from ..integrators import NonlinearProblem, get_integrator, time_grid
+from ..integrators import CompiledSteps, MatrixStructure, NonlinearProblem, get_integrator, time_grid
 from ..motion import as_motion, as_torque
 from .model import ExactHubBeamModel
 
@@ -67,6 +67,9 @@ class _ElasticCache:
 
 class PrescribedExactProblem(NonlinearProblem):
     """The exact model under a prescribed hub rotation, R(q, q̇, q̈; θ̇, θ̈) (module docstring).
+
+    With numba the generalized-α family steps it by the compiled loop of `prescribed_kernel`
+    (same equations, banded Newton matrix).
 
     Parameters
     ----------
@@ -105,6 +108,38 @@ class PrescribedExactProblem(NonlinearProblem):
 
     def acceleration(self, d, q, v):
         return np.linalg.solve(self.M, -self.residual(d, q, v, np.zeros(self.n)))
+
+    def compiled_alpha_steps(self):
+        """The compiled loop of `prescribed_kernel` bound to this problem (None without numba)."""
+        try:
+            from . import prescribed_kernel
+        except ImportError:   # pragma: no cover - numba is a dependency
+            return None
+        model, cable, n = self.model, self.model.cable, self.n
+        pos = np.full(cable.n_coords, -1)
+        pos[model.free] = np.arange(n)
+        loc = pos[cable._elem]                                   # (n_elements, 8): index in q, −1 if clamped
+        coupled = np.zeros((n, n))
+        i, j = np.broadcast_arrays(loc[:, :, None], loc[:, None, :])
+        keep = (i >= 0) & (j >= 0)
+        coupled[i[keep], j[keep]] = 1.0                          # the pattern of K_t
+        st = MatrixStructure(np.stack([self.M, self.MJ, coupled]))
+        kl, ku = int(st.kl), int(st.ku)
+        terms = np.stack([self.M, self.MJ])
+        Tb = st.band_terms(terms, lapack=False).reshape(2, n, kl + ku + 1)
+        S_band = st.band_terms(terms).reshape(2, n, st.ldab)
+        elem = np.where(loc >= 0, st.inv[np.maximum(loc, 0)], -1).astype(np.int64)
+        m0, j0 = np.ascontiguousarray(self.m0[st.perm]), np.ascontiguousarray(self.j0[st.perm])
+        perm = np.asarray(st.perm, dtype=np.int64)
+        Ba, Bb = np.ascontiguousarray(cable._Ba3), np.ascontiguousarray(cable._Bb3)
+        ES_wa, EI_wb = np.ascontiguousarray(cable._ES_wa), np.ascontiguousarray(cable._EI_wb)
+
+        def run(k0, k1, N, stride, Z, P, corr, D, rtol, atol, max_iter, near, group, n_groups, out, row, counts):
+            return prescribed_kernel.prescribed_exact_steps(
+                k0, k1, N, stride, Z, P, corr, D, Tb, S_band, m0, j0, elem, Ba, Bb, ES_wa, EI_wb, kl, ku, group,
+                n_groups, rtol, atol, max_iter, near, out, row, perm, counts)
+
+        return CompiledSteps(perm=perm, run=run)
 
 
 class TorqueExactProblem(NonlinearProblem):

@@ -111,6 +111,54 @@ def band_solve(ab, kl, ku, piv, bp):
 
 
 @_jit
+def band_product(Tb, m, kl, ku, x, alpha, out):
+    """out += alpha · T_m x for the term T_m of Tb (shape (p, n, kl + ku + 1), A[i, j] at [m, j, ku + i − j],
+    zero outside the matrix); x, out shape (n,)."""
+    n = x.size
+    w = kl + ku + 1
+    for j in range(n):
+        xj = alpha * x[j]
+        if xj != 0.0:
+            for d in range(max(0, ku - j), min(w, n + ku - j)):     # A[i, j], i = j − ku + d
+                out[j - ku + d] += Tb[m, j, d] * xj
+
+
+@_jit
+def band_product_t(Tb, m, kl, ku, x, alpha, out):
+    """out += alpha · T_mᵀ x; x, out shape (n,)."""
+    n = x.size
+    w = kl + ku + 1
+    for j in range(n):
+        s = 0.0
+        for d in range(max(0, ku - j), min(w, n + ku - j)):
+            s += Tb[m, j, d] * x[j - ku + d]
+        out[j] += alpha * s
+
+
+@_jit
+def dot(a, b):
+    """a · b for vectors of the same length."""
+    s = 0.0
+    for i in range(a.size):
+        s += a[i] * b[i]
+    return s
+
+
+@_jit
+def band_solve_into(lu, kl, ku, piv, r, bp, x):
+    """x = A⁻¹ r with the factors of `band_lu`, through the padded work vector bp (shape (2 kl + ku + n,))."""
+    n = r.size
+    kv = kl + ku
+    for i in range(bp.size):
+        bp[i] = 0.0
+    for i in range(n):
+        bp[kv + i] = r[i]
+    band_solve(lu, kl, ku, piv, bp)
+    for i in range(n):
+        x[i] = bp[kv + i]
+
+
+@_jit
 def affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK, K_band, cC, C_band, F, changed,
                  kl, ku, lu, piv, have_lu, out, row, perm):
     """Steps k0 … k1 − 1 of the scheme of `alpha.AlphaScheme.integrate_affine`.

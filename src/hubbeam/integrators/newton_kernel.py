@@ -1,10 +1,12 @@
 """Compiled (numba) pieces of a generalized-α step with Newton iterations, for problem-specific loops.
 
 numba caches a compiled function only if it calls other compiled functions by name (not through
-arguments), so a problem with a compiled residual writes its own step loop (e.g.
-`hubbeam.analyses.torque_kernel`) and takes the scheme from here: the predictor, the Newton
-convergence test of `alpha.AlphaScheme.integrate_nonlinear` (the same rule, in the same
-order), the correction and the saving of a step. Status codes are shared by those loops.
+arguments), so a problem with a compiled residual writes its own step loop
+(`hubbeam.analyses.torque_kernel`, `hubbeam.exact.prescribed_kernel`) and takes the scheme from
+here: the predictor and first iterate (`start_step`), the Newton update with the convergence
+test of `alpha.AlphaScheme.integrate_nonlinear` (the same rule, in the same order), the
+iteration counters, and the correction and saving of a step. Status codes are shared by those
+loops.
 """
 
 from __future__ import annotations
@@ -29,13 +31,22 @@ def predict(P, Z, Zs):
 
 
 @_jit
-def newton_test(dx, x, acc_n, group, scale, rtol, atol, prev, it):
-    """The Newton convergence test of `AlphaScheme.integrate_nonlinear` after iteration `it`.
+def start_step(P, Z, Zs, x, acc_n):
+    """`predict`, and the first Newton iterate x = q̈ of the previous step, kept in acc_n too."""
+    predict(P, Z, Zs)
+    for i in range(Z.shape[1]):
+        x[i] = Z[3, i]
+        acc_n[i] = Z[3, i]
+
+
+@_jit
+def newton_update(dx, x, acc_n, group, scale, rtol, atol, prev, it):
+    """x ← x − dx, then the Newton convergence test of `AlphaScheme.integrate_nonlinear` after iteration `it`.
 
     Parameters
     ----------
     dx, x, acc_n : ndarray, shape (n,)
-        The increment just applied, the new iterate q̈ and q̈ of the previous step.
+        The Newton increment, the iterate q̈ (updated in place) and q̈ of the previous step.
     group : ndarray of int, shape (n,)
         Group of each coordinate (coordinates measured in the same unit).
     scale : ndarray, shape (n_groups,)
@@ -53,6 +64,8 @@ def newton_test(dx, x, acc_n, group, scale, rtol, atol, prev, it):
     err : float
         max_i |dx_i| / (rtol · max over the group of max(|x|, |acc_n|) + atol).
     """
+    for i in range(x.size):
+        x[i] -= dx[i]
     for g in range(scale.size):
         scale[g] = 0.0
     for i in range(x.size):
@@ -95,3 +108,13 @@ def correct_and_save(Z, Zs, corr, x, k, N, stride, out, row, perm):
                 out[a, row, perm[i]] = Z[a, i]
         return row + 1
     return row
+
+
+@_jit
+def count_step(counts, it, near):
+    """Add a step of `it` Newton iterations to counts = (iterations, most in a step, steps, steps near the limit)."""
+    counts[0] += it
+    counts[1] = max(counts[1], it)
+    counts[2] += 1
+    if it >= near:
+        counts[3] += 1
