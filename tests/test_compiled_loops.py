@@ -208,7 +208,7 @@ def test_compiled_ancf_sweep_equals_the_numpy_sweep(axial, monkeypatch):
 
 @pytest.mark.parametrize("n_elements, hub_radius", [(6, 0.0), (16, 0.5), (2, 0.0)])
 def test_compiled_exact_spinup_equals_the_python_loop(n_elements, hub_radius, python_loop):
-    """The compiled loop of `exact.prescribed_kernel` (banded; dense for 2 elements) against the
+    """The compiled loop of `exact.step_kernels` (banded; dense for 2 elements) against the
     Python-level Newton loop with the numpy element sweep, on a large-deflection spin-up."""
     m = hb.make_model(hb.paper_beam(E_factor=0.1), hb.Hub(radius=hub_radius), hb.FEM(n_elements), coupling="exact")
 
@@ -218,6 +218,23 @@ def test_compiled_exact_spinup_equals_the_python_loop(n_elements, hub_radius, py
     a, b = run(), python_loop(run)
     assert a.stats["compiled"] and not b.stats["compiled"]
     for name in ("y", "tip_w2", "tip_u1"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.allclose(x, y, rtol=0, atol=1e-9 * np.abs(y).max()), name
+    assert a.stats["newton_iterations"] == b.stats["newton_iterations"]
+
+
+@pytest.mark.parametrize("n_elements, tau0", [(8, 50.0), (2, 10.0)])
+def test_compiled_exact_torque_loop_equals_the_python_loop(n_elements, tau0, python_loop):
+    """`exact.step_kernels.torque_exact_steps` (θ border around the banded beam block) against the
+    Python-level Newton loop; τ0 = 50 N m bends the beam by ~1.2 m."""
+    m = hb.make_model(hb.paper_beam(), hb.Hub(inertia=10.0, radius=0.2), hb.FEM(n_elements), coupling="exact")
+
+    def run():
+        return simulate_torque(m, SineTorquePulse(tau0, 10.0), 8.0, save_every=2)
+
+    a, b = run(), python_loop(run)
+    assert a.stats["compiled"] and not b.stats["compiled"]
+    for name in ("theta", "theta_dot", "y", "tip_w2", "tip_u1"):
         x, y = getattr(a, name), getattr(b, name)
         assert np.allclose(x, y, rtol=0, atol=1e-9 * np.abs(y).max()), name
     assert a.stats["newton_iterations"] == b.stats["newton_iterations"]

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..integrators.affine_kernel import band_lu, band_product, band_product_t, band_solve_into, dot
+from ..integrators.affine_kernel import band_product, band_product_t, bordered_band_solve, dot
 from ..integrators.newton_kernel import (NOT_CONVERGED, OK, SINGULAR, count_step, correct_and_save, newton_update,
                                          start_step)
 
@@ -130,18 +130,9 @@ def torque_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, fc, fa, J0, kl,
                     for m in range(5):
                         s += coef[m] * S_band[m, j, i]
                     lu[j, i] = s
-            if band_lu(lu, kl, ku, piv) != 0:
+            if bordered_band_solve(lu, kl, ku, piv, t00, row_t, col, R0, Ry, bp, u, w, dx) != 0:
                 status = SINGULAR
                 break
-            band_solve_into(lu, kl, ku, piv, col, bp, u)
-            schur = t00 - dot(row_t, u)
-            if not np.isfinite(schur) or schur == 0.0:
-                status = SINGULAR
-                break
-            band_solve_into(lu, kl, ku, piv, Ry, bp, w)
-            dx[0] = (R0 - dot(row_t, w)) / schur
-            for i in range(ny):
-                dx[1 + i] = w[i] - u[i] * dx[0]
             status, err = newton_update(dx, x, acc_n, group, scale, rtol, atol, prev, it)
             if status != NOT_CONVERGED:
                 break

@@ -68,7 +68,7 @@ class _ElasticCache:
 class PrescribedExactProblem(NonlinearProblem):
     """The exact model under a prescribed hub rotation, R(q, q̇, q̈; θ̇, θ̈) (module docstring).
 
-    With numba the generalized-α family steps it by the compiled loop of `prescribed_kernel`
+    With numba the generalized-α family steps it by the compiled loop of `step_kernels`
     (same equations, banded Newton matrix).
 
     Parameters
@@ -110,12 +110,28 @@ class PrescribedExactProblem(NonlinearProblem):
         return np.linalg.solve(self.M, -self.residual(d, q, v, np.zeros(self.n)))
 
     def compiled_alpha_steps(self):
-        """The compiled loop of `prescribed_kernel` bound to this problem (None without numba)."""
+        """The compiled loop `step_kernels.prescribed_exact_steps` bound to this problem (None without numba)."""
         try:
-            from . import prescribed_kernel
+            from . import step_kernels
         except ImportError:   # pragma: no cover - numba is a dependency
             return None
-        model, cable, n = self.model, self.model.cable, self.n
+        b = _BandedBeam(self)
+
+        def run(k0, k1, N, stride, Z, P, corr, D, rtol, atol, max_iter, near, group, n_groups, out, row, counts):
+            return step_kernels.prescribed_exact_steps(
+                k0, k1, N, stride, Z, P, corr, D, b.Tb, b.S_band, b.m0, b.j0, b.elem, b.Ba, b.Bb, b.ES_wa, b.EI_wb,
+                b.kl, b.ku, group, n_groups, rtol, atol, max_iter, near, out, row, b.perm, counts)
+
+        return CompiledSteps(perm=b.perm, run=run)
+
+
+class _BandedBeam:
+    """The data of the compiled exact loops: M, MJ in band storage in the order of a `MatrixStructure`
+    of M, MJ and the element couplings, m₀, j₀ in that order, each element's coordinates' working
+    indices (−1 where clamped), and the cable's point operators."""
+
+    def __init__(self, problem):
+        model, cable, n = problem.model, problem.model.cable, problem.model.n
         pos = np.full(cable.n_coords, -1)
         pos[model.free] = np.arange(n)
         loc = pos[cable._elem]                                   # (n_elements, 8): index in q, −1 if clamped
@@ -123,27 +139,23 @@ class PrescribedExactProblem(NonlinearProblem):
         i, j = np.broadcast_arrays(loc[:, :, None], loc[:, None, :])
         keep = (i >= 0) & (j >= 0)
         coupled[i[keep], j[keep]] = 1.0                          # the pattern of K_t
-        st = MatrixStructure(np.stack([self.M, self.MJ, coupled]))
-        kl, ku = int(st.kl), int(st.ku)
-        terms = np.stack([self.M, self.MJ])
-        Tb = st.band_terms(terms, lapack=False).reshape(2, n, kl + ku + 1)
-        S_band = st.band_terms(terms).reshape(2, n, st.ldab)
-        elem = np.where(loc >= 0, st.inv[np.maximum(loc, 0)], -1).astype(np.int64)
-        m0, j0 = np.ascontiguousarray(self.m0[st.perm]), np.ascontiguousarray(self.j0[st.perm])
-        perm = np.asarray(st.perm, dtype=np.int64)
-        Ba, Bb = np.ascontiguousarray(cable._Ba3), np.ascontiguousarray(cable._Bb3)
-        ES_wa, EI_wb = np.ascontiguousarray(cable._ES_wa), np.ascontiguousarray(cable._EI_wb)
-
-        def run(k0, k1, N, stride, Z, P, corr, D, rtol, atol, max_iter, near, group, n_groups, out, row, counts):
-            return prescribed_kernel.prescribed_exact_steps(
-                k0, k1, N, stride, Z, P, corr, D, Tb, S_band, m0, j0, elem, Ba, Bb, ES_wa, EI_wb, kl, ku, group,
-                n_groups, rtol, atol, max_iter, near, out, row, perm, counts)
-
-        return CompiledSteps(perm=perm, run=run)
+        st = MatrixStructure(np.stack([problem.M, problem.MJ, coupled]))
+        self.kl, self.ku = int(st.kl), int(st.ku)
+        terms = np.stack([problem.M, problem.MJ])
+        self.Tb = st.band_terms(terms, lapack=False).reshape(2, n, self.kl + self.ku + 1)
+        self.S_band = st.band_terms(terms).reshape(2, n, st.ldab)
+        self.elem = np.where(loc >= 0, st.inv[np.maximum(loc, 0)], -1).astype(np.int64)
+        self.m0, self.j0 = np.ascontiguousarray(problem.m0[st.perm]), np.ascontiguousarray(problem.j0[st.perm])
+        self.perm = np.asarray(st.perm, dtype=np.int64)
+        self.Ba, self.Bb = np.ascontiguousarray(cable._Ba3), np.ascontiguousarray(cable._Bb3)
+        self.ES_wa, self.EI_wb = np.ascontiguousarray(cable._ES_wa), np.ascontiguousarray(cable._EI_wb)
 
 
 class TorqueExactProblem(NonlinearProblem):
-    """The exact model with free hub motion driven by a torque, R(x, ẋ, ẍ; τ), x = (θ, q)."""
+    """The exact model with free hub motion driven by a torque, R(x, ẋ, ẍ; τ), x = (θ, q).
+
+    With numba the generalized-α family steps it by the compiled loop of `step_kernels`.
+    """
 
     def __init__(self, model: ExactHubBeamModel, torque):
         if not isinstance(model, ExactHubBeamModel):
@@ -199,6 +211,23 @@ class TorqueExactProblem(NonlinearProblem):
         T[1:, 0] = c + c_v * (2.0 * (self.MJ @ qd) - 2.0 * thd * m)
         T[1:, 1:] = (1.0 - c_q * thd * thd) * self.M + (2.0 * c_v * thd + c_q * thdd) * self.MJ + c_q * K
         return T
+
+    def compiled_alpha_steps(self):
+        """The compiled loop `step_kernels.torque_exact_steps` bound to this problem (None without numba)."""
+        try:
+            from . import step_kernels
+        except ImportError:   # pragma: no cover - numba is a dependency
+            return None
+        b = _BandedBeam(self)
+        perm = np.concatenate([[0], 1 + b.perm]).astype(np.int64)
+        I0 = float(self.I0)
+
+        def run(k0, k1, N, stride, Z, P, corr, D, rtol, atol, max_iter, near, group, n_groups, out, row, counts):
+            return step_kernels.torque_exact_steps(
+                k0, k1, N, stride, Z, P, corr, D[:, 0].copy(), b.Tb, b.S_band, b.m0, b.j0, I0, b.elem, b.Ba, b.Bb,
+                b.ES_wa, b.EI_wb, b.kl, b.ku, group, n_groups, rtol, atol, max_iter, near, out, row, perm, counts)
+
+        return CompiledSteps(perm=perm, run=run)
 
     def acceleration(self, d, x, v):
         q, m, c, inertia = self._parts(x)

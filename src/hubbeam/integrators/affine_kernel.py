@@ -159,6 +159,41 @@ def band_solve_into(lu, kl, ku, piv, r, bp, x):
 
 
 @_jit
+def bordered_band_solve(lu, kl, ku, piv, t00, row, col, r0, r, bp, u, w, dx):
+    """Solve [[t00, rowᵀ], [col, A]] dx = (r0, r) with A banded, by eliminating the border.
+
+    A (in `band_lu` storage in `lu`) is factored in place; u = A⁻¹ col, the Schur complement
+    s = t00 − row·u, then w = A⁻¹ r, dx[0] = (r0 − row·w)/s and dx[1:] = w − u dx[0].
+
+    Parameters
+    ----------
+    lu : ndarray, shape (n, 2 kl + ku + 1); piv : ndarray of int32, shape (n,)
+    t00, r0 : float
+    row, col, r : ndarray, shape (n,)
+    bp : ndarray, shape (2 kl + ku + n,); u, w : ndarray, shape (n,)
+        Workspace.
+    dx : ndarray, shape (n + 1,)
+        The solution.
+
+    Returns
+    -------
+    int
+        0, or 1 if A has a zero pivot or the Schur complement is zero or not finite.
+    """
+    if band_lu(lu, kl, ku, piv) != 0:
+        return 1
+    band_solve_into(lu, kl, ku, piv, col, bp, u)
+    schur = t00 - dot(row, u)
+    if not np.isfinite(schur) or schur == 0.0:
+        return 1
+    band_solve_into(lu, kl, ku, piv, r, bp, w)
+    dx[0] = (r0 - dot(row, w)) / schur
+    for i in range(r.size):
+        dx[1 + i] = w[i] - u[i] * dx[0]
+    return 0
+
+
+@_jit
 def affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK, K_band, cC, C_band, F, changed,
                  kl, ku, lu, piv, have_lu, out, row, perm):
     """Steps k0 … k1 − 1 of the scheme of `alpha.AlphaScheme.integrate_affine`.

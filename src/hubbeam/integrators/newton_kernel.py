@@ -2,7 +2,7 @@
 
 numba caches a compiled function only if it calls other compiled functions by name (not through
 arguments), so a problem with a compiled residual writes its own step loop
-(`hubbeam.analyses.torque_kernel`, `hubbeam.exact.prescribed_kernel`) and takes the scheme from
+(`hubbeam.analyses.torque_kernel`, `hubbeam.exact.step_kernels`) and takes the scheme from
 here: the predictor and first iterate (`start_step`), the Newton update with the convergence
 test of `alpha.AlphaScheme.integrate_nonlinear` (the same rule, in the same order), the
 iteration counters, and the correction and saving of a step. Status codes are shared by those
