@@ -238,3 +238,25 @@ def test_compiled_exact_torque_loop_equals_the_python_loop(n_elements, tau0, pyt
         x, y = getattr(a, name), getattr(b, name)
         assert np.allclose(x, y, rtol=0, atol=1e-9 * np.abs(y).max()), name
     assert a.stats["newton_iterations"] == b.stats["newton_iterations"]
+
+
+def test_kernel_caches_are_dropped_when_any_kernel_source_changes(tmp_path):
+    """numba checks a cache only against its own file; `refresh_kernel_caches` covers the rest."""
+    import shutil
+    from pathlib import Path
+
+    import hubbeam.integrators.alpha as alpha
+
+    root = Path(alpha.__file__).resolve().parents[1]
+    for rel in alpha.KERNEL_SOURCES:
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(root / rel, tmp_path / rel)
+    cache = tmp_path / "analyses" / "__pycache__" / "torque_kernel.torque_steps-1.py311.1.nbc"
+    cache.parent.mkdir()
+    cache.write_bytes(b"compiled")
+    assert alpha.refresh_kernel_caches(tmp_path) and not cache.exists()     # no hash yet: dropped
+    cache.write_bytes(b"compiled")
+    assert not alpha.refresh_kernel_caches(tmp_path) and cache.exists()     # nothing changed: kept
+    src = tmp_path / "integrators" / "affine_kernel.py"                     # a dependency changes
+    src.write_text(src.read_text() + "\n# edited\n")
+    assert alpha.refresh_kernel_caches(tmp_path) and not cache.exists()

@@ -66,6 +66,8 @@ CASE_FILE_ERRORS = [
      ["[integrator] newton_max_iter", "must be >= 1"]),
     ("newton-rtol-zero", toml(analysis=TORQUE, hub="inertia = 10.0", integrator="newton_rtol = 0.0"),
      ["[integrator] newton_rtol", "must be > 0"]),
+    ("newton-atol-zero", toml(analysis=TORQUE, hub="inertia = 10.0", integrator="newton_atol = 0.0"),
+     ["[integrator] newton_atol", "must be > 0"]),
     ("save_every-zero", toml(analysis=SPIN, output="save_every = 0"), ["[output] save_every", "must be >= 1"]),
     ("window-reversed", toml(analysis=SPIN, output="window = [20.0, 15.0]"), ["[output] window", "t0 < t1"]),
     ("history-too-large-for-memory", toml(discretization='method = "fem"\nn = 300',

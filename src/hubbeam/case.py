@@ -452,7 +452,7 @@ def _integrator(kind: str, integ: dict, w: str, params: dict) -> dict:
         newton = dflt["newton"]
         out["newton_rtol"] = get_number(integ, "newton_rtol", w, newton["newton_rtol"], min=0, max=0.1,
                                         min_inclusive=False)
-        out["newton_atol"] = get_number(integ, "newton_atol", w, newton["newton_atol"], min=0)
+        out["newton_atol"] = get_number(integ, "newton_atol", w, newton["newton_atol"], min=0, min_inclusive=False)
         out["newton_max_iter"] = get_int(integ, "newton_max_iter", w, newton["newton_max_iter"], min=1, max=100)
     if name in ADAPTIVE:
         out["rtol"] = get_number(integ, "rtol", w, dflt["rtol"], min=0, max=0.1, min_inclusive=False)

@@ -542,7 +542,7 @@ class TorqueDrivenProblem(NonlinearProblem):
         perm = np.concatenate([[0], 1 + st.perm]).astype(np.int64)
 
         def run(k0, k1, N, stride, Z, P, corr, D, rtol, atol, max_iter, near, group, n_groups, out, row, counts):
-            return torque_kernel.torque_steps(k0, k1, N, stride, Z, P, corr, D[:, 0].copy(), Tb, S_band, fc, fa, J0,
+            return torque_kernel.torque_steps(k0, k1, N, stride, Z, P, corr, D, Tb, S_band, fc, fa, J0,
                                               kl, ku, group, n_groups, rtol, atol, max_iter, near, out, row, perm,
                                               counts)
 

@@ -29,7 +29,7 @@ M_, CG, K0, KC, KA = 0, 1, 2, 3, 4
 
 
 @_jit
-def torque_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, fc, fa, J0, kl, ku, group, n_groups,
+def torque_steps(k0, k1, N, stride, Z, P, corr, D, Tb, S_band, fc, fa, J0, kl, ku, group, n_groups,
                  rtol, atol, max_iter, near, out, row, perm, counts):
     """Steps k0 … k1 − 1 of generalized-α with Newton iterations for the torque-driven system.
 
@@ -41,7 +41,7 @@ def torque_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, fc, fa, J0, kl,
         Rows q, q̇, a, q̈ of (θ, y) at step k0 − 1, y in the working order (updated in place).
     P, corr : ndarray, shapes (3, 4), (3,)
         The scheme's predictor and corrections (c_q, c_v, c_a).
-    tau : ndarray, shape (N + 1,)
+    D : ndarray, shape (N + 1, 1)
         τ(t_k) [N m].
     Tb : ndarray, shape (5, ny, kl + ku + 1)
         M, Cg, K0, Kc, Ka in band storage for products.
@@ -106,7 +106,7 @@ def torque_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, fc, fa, J0, kl,
             p_yd = dot(p, yd)
             ydd = x[1:]
             # residual R0 = m11 θ̈ + c·ÿ + 2 θ̇ p·ẏ − τ,  Ry = c θ̈ + M ÿ + θ̇ Cg ẏ + K0 y − θ̇² p
-            R0 = m11 * thdd + dot(c, ydd) + 2.0 * thd * p_yd - tau[k]
+            R0 = m11 * thdd + dot(c, ydd) + 2.0 * thd * p_yd - D[k, 0]
             for i in range(ny):
                 Ry[i] = c[i] * thdd - thd * thd * p[i]
             band_product(Tb, M_, kl, ku, ydd, 1.0, Ry)

@@ -93,7 +93,10 @@ def _compiled_sweep():
 
     if not jit_enabled():
         return None
-    from .ancf_kernel import element_forces
+    try:
+        from .ancf_kernel import element_forces
+    except ImportError:   # pragma: no cover - numba is a dependency
+        return None
     return element_forces
 
 

@@ -4,7 +4,7 @@ The sweep evaluates, per element and integration point, the formulas of the `anc
 docstring (strain ε from the displacement gradient without cancellation, curvature κ, their
 first and second derivatives); the vectorised numpy version in `ANCFCable._local` spends most of
 its time in the calls of ~40 array operations on (elements × points) arrays of a few hundred
-entries. Same inputs, same outputs (to round-off), checked in ``tests/test_exact.py``.
+entries. Same inputs, same outputs (to round-off), checked in ``tests/test_compiled_loops.py``.
 """
 
 from __future__ import annotations

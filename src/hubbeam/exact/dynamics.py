@@ -224,7 +224,7 @@ class TorqueExactProblem(NonlinearProblem):
 
         def run(k0, k1, N, stride, Z, P, corr, D, rtol, atol, max_iter, near, group, n_groups, out, row, counts):
             return step_kernels.torque_exact_steps(
-                k0, k1, N, stride, Z, P, corr, D[:, 0].copy(), b.Tb, b.S_band, b.m0, b.j0, I0, b.elem, b.Ba, b.Bb,
+                k0, k1, N, stride, Z, P, corr, D, b.Tb, b.S_band, b.m0, b.j0, I0, b.elem, b.Ba, b.Bb,
                 b.ES_wa, b.EI_wb, b.kl, b.ku, group, n_groups, rtol, atol, max_iter, near, out, row, perm, counts)
 
         return CompiledSteps(perm=perm, run=run)

@@ -147,11 +147,11 @@ def prescribed_exact_steps(k0, k1, N, stride, Z, P, corr, D, Tb, S_band, m0, j0,
 
 
 @_jit
-def torque_exact_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, m0, j0, I0, elem, Ba, Bb, ES_wa, EI_wb,
+def torque_exact_steps(k0, k1, N, stride, Z, P, corr, D, Tb, S_band, m0, j0, I0, elem, Ba, Bb, ES_wa, EI_wb,
                        kl, ku, group, n_groups, rtol, atol, max_iter, near, out, row, perm, counts):
     """Steps k0 … k1 − 1 of generalized-α with Newton iterations for `TorqueExactProblem`.
 
-    Z (4, 1 + n) holds (θ, q), q in the working order; `tau` (N + 1,) is τ(t_k) [N m]; I0 is
+    Z (4, 1 + n) holds (θ, q), q in the working order; D (N + 1, 1) holds τ(t_k) [N m]; I0 is
     J_oh + J2 [kg m²]; the other parameters as in `prescribed_exact_steps`. With m = m₀ + M q,
     c = j₀ + MJ q and I = I0 + 2 m₀·q + qᵀ M q:
 
@@ -198,7 +198,7 @@ def torque_exact_steps(k0, k1, N, stride, Z, P, corr, tau, Tb, S_band, m0, j0, I
             inertia = I0 + 2.0 * dot(m0, q) + dot(q, Mq)
             qdd = x[1:]
             m_qd = dot(m, qd)
-            R0 = inertia * thdd + dot(c, qdd) + 2.0 * thd * m_qd - tau[k]
+            R0 = inertia * thdd + dot(c, qdd) + 2.0 * thd * m_qd - D[k, 0]
             for i in range(n):
                 R[i] = c[i] * thdd - thd * thd * m[i]
             band_product(Tb, 0, kl, ku, qdd, 1.0, R)

@@ -9,7 +9,7 @@ M + c_v C(t_k) + c_q K(t_k), the same residual — as one compiled loop over man
 The effective matrix is factored here by Gaussian elimination with partial pivoting in band
 storage, the algorithm of LAPACK's dgbtf2/dgbtrs, written out because numba cannot cache a
 function that calls LAPACK through a pointer and the call itself (~2 µs) is what is being saved.
-It is checked against LAPACK in the tests (``tests/test_affine_kernel.py``).
+It is checked against LAPACK in the tests (``tests/test_compiled_loops.py``).
 
 `alpha.compiled_steps` imports this module (and numba) on first use and falls back to the
 Python-level loop (same results to round-off) if numba cannot be imported or the environment
@@ -89,8 +89,9 @@ def band_solve(ab, kl, ku, piv, bp):
     ab, kl, ku, piv
         As returned by `band_lu`.
     bp : ndarray, shape (kl + ku + n + kl,)
-        b padded: b[i] at ``bp[kl + ku + i]``, zeros around it; on return x in the same place (the
-        padding is workspace and is left holding zeros times the solution).
+        b at ``bp[kl + ku + i]``; on return x in the same place. The padding (kl + ku entries in
+        front, kl behind) is never read or written: it lets callers keep one work vector for the
+        band products and the solve.
     """
     n = ab.shape[0]
     kv = kl + ku
@@ -149,8 +150,6 @@ def band_solve_into(lu, kl, ku, piv, r, bp, x):
     """x = A⁻¹ r with the factors of `band_lu`, through the padded work vector bp (shape (2 kl + ku + n,))."""
     n = r.size
     kv = kl + ku
-    for i in range(bp.size):
-        bp[i] = 0.0
     for i in range(n):
         bp[kv + i] = r[i]
     band_solve(lu, kl, ku, piv, bp)
@@ -194,7 +193,7 @@ def bordered_band_solve(lu, kl, ku, piv, t00, row, col, r0, r, bp, u, w, dx):
 
 
 @_jit
-def affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK, K_band, cC, C_band, F, changed,
+def affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK, K_band, cC, C_band, cF, fT, changed,
                  kl, ku, lu, piv, have_lu, out, row, perm):
     """Steps k0 … k1 − 1 of the scheme of `alpha.AlphaScheme.integrate_affine`.
 
@@ -219,8 +218,8 @@ def affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK, K_ba
     cK, cC : ndarray, shapes (N + 1, nk), (N + 1, nc)
     K_band, C_band : ndarray, shapes (nk, n, kl + ku + 1), (nc, n, kl + ku + 1)
         Terms of K(t), C(t), A[i, j] at ``[term, j, ku + i − j]``, zero outside the matrix.
-    F : ndarray, shape (N + 1, n)
-        f(t_k).
+    cF, fT : ndarray, shapes (N + 1, nf), (nf, n)
+        f(t_k) = Σ_m cF[k, m] fT[m].
     changed : ndarray of bool, shape (N + 1,)
         True where S_k differs from S_{k−1} (a new factorisation is needed).
     lu : ndarray, shape (n, 2 kl + ku + 1); piv : ndarray of int32, shape (n,)
@@ -258,7 +257,10 @@ def affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK, K_ba
         for i in range(rp.size):                # residual f − K q* − C q̇*
             rp[i] = 0.0
         for i in range(n):
-            rp[kv + i] = F[k, i]
+            s = 0.0
+            for m in range(cF.shape[1]):
+                s += cF[k, m] * fT[m, i]
+            rp[kv + i] = s
         for m in range(nk):
             c = cK[k, m]
             if c != 0.0:

@@ -37,11 +37,13 @@ each other.
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import math
 import os
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import scipy.linalg
@@ -62,6 +64,49 @@ STALL_FACTOR = 1e3
 
 #: why `affine_kernel` could not be imported (set on the first failure; the fallback is then used quietly)
 _KERNEL_IMPORT_ERROR = ""
+#: the modules of the compiled loops, relative to the package (they compile each other's functions in)
+KERNEL_SOURCES = ("integrators/affine_kernel.py", "integrators/newton_kernel.py", "analyses/torque_kernel.py",
+                  "exact/ancf_kernel.py", "exact/step_kernels.py")
+_CACHES_CHECKED = False
+
+
+def refresh_kernel_caches(root: Path | None = None) -> bool:
+    """Drop numba's on-disk caches of the compiled loops if any of their sources changed; True if dropped.
+
+    numba checks a cached function only against its own file, but the loops compile in functions
+    of the other kernel modules and `STALL_FACTOR`: after an edit or a checkout that changes one
+    of those only, the cache of a loop would silently keep the old code. A hash of all kernel
+    sources (and the constant) is kept next to the caches; when it differs, their ``*.nbi`` /
+    ``*.nbc`` files are removed and numba compiles afresh. A read-only install is left alone
+    (its files do not change).
+
+    Parameters
+    ----------
+    root : Path, optional
+        The package directory (default: this installation's ``hubbeam``).
+    """
+    root = Path(__file__).resolve().parents[1] if root is None else Path(root)
+    digest = hashlib.sha256(repr(STALL_FACTOR).encode())
+    try:
+        for rel in KERNEL_SOURCES:
+            digest.update((root / rel).read_bytes())
+    except OSError:
+        return False
+    marker = root / "integrators" / "__pycache__" / "compiled-loops.sha256"
+    try:
+        if marker.read_text() == digest.hexdigest():
+            return False
+    except OSError:
+        pass
+    try:
+        for rel in KERNEL_SOURCES:
+            for cached in ((root / rel).parent / "__pycache__").glob(f"{Path(rel).stem}.*.nb[ic]"):
+                cached.unlink()
+        marker.parent.mkdir(exist_ok=True)
+        marker.write_text(digest.hexdigest())
+    except OSError:
+        return False
+    return True
 
 
 def jit_enabled() -> bool:
@@ -71,9 +116,12 @@ def jit_enabled() -> bool:
     slower on the paper's models). numba is imported here, on first use, so that
     ``import hubbeam`` stays quick; if it cannot be, one warning says why.
     """
-    global _KERNEL_IMPORT_ERROR
+    global _KERNEL_IMPORT_ERROR, _CACHES_CHECKED
     if os.environ.get("HUBBEAM_JIT", "1").strip() == "0" or _KERNEL_IMPORT_ERROR:
         return False
+    if not _CACHES_CHECKED:
+        _CACHES_CHECKED = True
+        refresh_kernel_caches()
     try:
         for module in ("affine_kernel", "newton_kernel"):
             importlib.import_module(f"{__package__}.{module}")
@@ -109,7 +157,7 @@ class AlphaScheme(Integrator):
         second iteration on, the increment has stopped shrinking at the round-off floor while
         within `STALL_FACTOR` times that tolerance.
     newton_atol : float
-        Absolute floor of the test [units of q̈, SI], for states at rest.
+        Absolute floor of the test [units of q̈, SI], > 0, for states at rest.
     newton_max_iter : int
         Iterations per step before the step counts as failed.
     """
@@ -124,7 +172,8 @@ class AlphaScheme(Integrator):
 
     def _check_newton(self):
         check_positive("newton_rtol", self.newton_rtol)
-        check_positive("newton_atol", self.newton_atol, allow_zero=True)
+        # > 0: with 0 a group at exact rest (|q̈| = increment = 0) would give the test 0/0
+        check_positive("newton_atol", self.newton_atol)
         if isinstance(self.newton_max_iter, bool) or not isinstance(self.newton_max_iter, (int, np.integer)) \
                 or not 1 <= self.newton_max_iter <= 100:
             raise ParameterError(f"newton_max_iter must be an integer in [1, 100], got {self.newton_max_iter!r}")
@@ -192,7 +241,7 @@ class AlphaScheme(Integrator):
         try:
             with np.errstate(all="ignore"):
                 if compiled is not None:
-                    self._steps_compiled(compiled, rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, cF @ fT,
+                    self._steps_compiled(compiled, rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, cF, fT,
                                          changed, c_q, c_v)
                 else:
                     self._steps_python(rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, cF, fT, changed,
@@ -202,7 +251,7 @@ class AlphaScheme(Integrator):
         return rec.output(stats, order=None if in_order else st.inv)
 
     @staticmethod
-    def _steps_compiled(kernel, rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, F, changed, c_q, c_v):
+    def _steps_compiled(kernel, rec, stats, t, Z, P, corr, st, system, s_coef, cK, cC, cF, fT, changed, c_q, c_v):
         """Steps 1 … N by the compiled loop of `affine_kernel`, counting factorisations in `stats`."""
         N, n, kl, ku = t.size - 1, st.n, st.kl, st.ku
         S_band = st.band_terms(np.concatenate([system.M[None], c_v * system.C_terms, c_q * system.K_terms]))
@@ -215,13 +264,13 @@ class AlphaScheme(Integrator):
         lu, piv = np.zeros((n, st.ldab)), np.zeros(n, dtype=np.int32)
         perm = np.asarray(st.perm, dtype=np.int64)
         # fresh C-ordered, writeable copies: one compiled specialisation serves every call
-        s_coef, S_band, cK, cC, F = (np.array(x, dtype=float, order="C") for x in (s_coef, S_band, cK, cC, F))
+        s_coef, S_band, cK, cC, cF, fT = (np.array(x, dtype=float, order="C") for x in (s_coef, S_band, cK, cC, cF, fT))
         stride = int(rec.save_every)
         chunk = 256 * stride                    # steps per call: guard checks, progress and Ctrl-C in between
         for k0 in range(1, N + 1, chunk):
             k1 = min(k0 + chunk, N + 1)
             k, rows, status, nf = kernel.affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK,
-                                                      K_band, cC, C_band, F, changed, kl, ku, lu, piv,
+                                                      K_band, cC, C_band, cF, fT, changed, kl, ku, lu, piv,
                                                       stats["factorizations"] > 0, rec.Z, rec.rows, perm)
             stats["factorizations"] += nf
             rec.rows = rows
