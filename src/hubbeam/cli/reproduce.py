@@ -15,7 +15,7 @@ def add_parser(sub) -> None:
                      "Writes report.md, report.html (figures embedded), PNG figures and CSV data into --out."),
     )
     p.add_argument("--out", default="report", help="output folder (default: report)")
-    p.add_argument("--quick", action="store_true", help="reduced set (fewer spin speeds, coarser steps), about 14 s instead of about 25 s")
+    p.add_argument("--quick", action="store_true", help="reduced set (fewer spin speeds, coarser steps), about 9 s instead of about 15 s")
     p.add_argument("--only", default=None, help=f"comma-separated items to run, from: {','.join(ITEMS)}")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)
