@@ -193,6 +193,21 @@ def bordered_band_solve(lu, kl, ku, piv, t00, row, col, r0, r, bp, u, w, dx):
 
 
 @_jit
+def save_state(Z, k, N, stride, out, row, perm):
+    """At a saved step (k % stride == 0 or k == N) out[:, row] ← Z in the system's order (working
+    coordinate i is perm[i]); returns the next row. Compiled code has no bounds checks, so a row
+    beyond `out` raises instead of writing."""
+    if k % stride == 0 or k == N:
+        if row >= out.shape[1]:
+            raise IndexError("saved step beyond the preallocated history")
+        for a in range(4):
+            for i in range(Z.shape[1]):
+                out[a, row, perm[i]] = Z[a, i]
+        return row + 1
+    return row
+
+
+@_jit
 def affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK, K_band, cC, C_band, cF, fT, changed,
                  kl, ku, lu, piv, have_lu, out, row, perm):
     """Steps k0 … k1 − 1 of the scheme of `alpha.AlphaScheme.integrate_affine`.
@@ -299,9 +314,5 @@ def affine_steps(k0, k1, N, stride, Z, P, corr, S_base, s_coef, S_band, cK, K_ba
             Z[3, i] = x
         if not finite:
             return k, row, 2, n_fact
-        if k % stride == 0 or k == N:
-            for a in range(4):
-                for i in range(n):
-                    out[a, row, perm[i]] = Z[a, i]
-            row += 1
+        row = save_state(Z, k, N, stride, out, row, perm)
     return k1, row, 0, n_fact

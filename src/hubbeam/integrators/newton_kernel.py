@@ -14,6 +14,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .affine_kernel import save_state
 from .alpha import STALL_FACTOR
 
 #: status codes of a compiled Newton loop
@@ -102,12 +103,7 @@ def correct_and_save(Z, Zs, corr, x, k, N, stride, out, row, perm):
         Z[1, i] = Zs[1, i] + corr[1] * x[i]
         Z[2, i] = Zs[2, i] + corr[2] * x[i]
         Z[3, i] = x[i]
-    if k % stride == 0 or k == N:
-        for a in range(4):
-            for i in range(Z.shape[1]):
-                out[a, row, perm[i]] = Z[a, i]
-        return row + 1
-    return row
+    return save_state(Z, k, N, stride, out, row, perm)
 
 
 @_jit
