@@ -128,18 +128,23 @@ def test_a_singular_effective_matrix_stops_the_run_at_that_step(jit, monkeypatch
     assert out.failure_time == t[6] and out.t[-1] == t[5]
 
 
-@pytest.mark.parametrize("jit", ["1", "0"])
-def test_overflow_stops_the_run_where_the_state_becomes_non_finite(jit, monkeypatch):
-    """ẍ − 10⁴ x = 0 grows by ~e^{100} per unit time: it overflows within 10 s."""
-    monkeypatch.setenv("HUBBEAM_JIT", jit)
+@pytest.mark.parametrize("save_every", [1, 3, 7])
+def test_overflow_stops_the_run_where_the_state_becomes_non_finite(save_every, monkeypatch):
+    """ẍ − 10⁴ x = 0 grows by ~e^{100} per unit time: it overflows within 10 s, at the same step in
+    both loops whatever the saving stride."""
     system = AffineSystem(M=np.eye(1), C_terms=np.zeros((1, 1, 1)), K_terms=-1e4 * np.ones((1, 1, 1)),
                           f_terms=np.zeros((1, 1)), coefficients=lambda t: (np.zeros((t.size, 1)), np.ones((t.size, 1)),
                                                                             np.zeros((t.size, 1))))
     t, _ = time_grid(10.0, 0.01)
-    out = GeneralizedAlpha().integrate_affine(system, t, [1.0], [0.0])
-    assert not out.complete and "non-finite" in out.failure
-    assert 0 < out.failure_time < 10 and np.all(np.isfinite(out.q))
-    assert out.t[-1] < out.failure_time
+    outs = []
+    for jit in ("1", "0"):
+        monkeypatch.setenv("HUBBEAM_JIT", jit)
+        out = GeneralizedAlpha().integrate_affine(system, t, [1.0], [0.0], save_every=save_every)
+        assert not out.complete and "non-finite" in out.failure
+        assert 0 < out.failure_time < 10 and np.all(np.isfinite(out.q))
+        assert out.t[-1] < out.failure_time
+        outs.append(out)
+    assert outs[0].failure_time == outs[1].failure_time and np.array_equal(outs[0].t, outs[1].t)
 
 
 def test_hubbeam_jit_zero_selects_the_python_loops(monkeypatch):

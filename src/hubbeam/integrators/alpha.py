@@ -350,6 +350,9 @@ class AlphaScheme(Integrator):
                 acc = dgbtrs(lu, kl, ku, r, piv)[0] if banded else dgetrs(lu, piv, r)[0]
                 Z[:3] = Zs + corr_col * acc
                 Z[3] = acc
+                if stride > 1 and not np.isfinite(acc).all():    # between saved steps too, as the compiled loop
+                    self._overflow(rec, t[k])
+                    return
                 if (k % stride == 0 or k == N) and not store(Z):
                     return
         if use_map:
@@ -361,8 +364,17 @@ class AlphaScheme(Integrator):
                 dot(Phi, z, out=z2)
                 z2 += g
                 z, z2 = z2, z
+                if stride > 1 and not np.isfinite(z).all():
+                    self._overflow(rec, t[k])
+                    break
                 if (k % stride == 0 or k == N) and not store(z.reshape(4, n)):
                     break
+
+    @staticmethod
+    def _overflow(rec, time_):
+        """Stop at a non-finite state between saved steps (unless the guard saw a cause before it)."""
+        if rec.check():
+            rec.fail(rec.rows, "the state became non-finite (overflow)", time_=time_)
 
     @staticmethod
     def _step_map(f_terms, P, corr, s_row, e_row, f_row, W, S_terms, n):
