@@ -1,10 +1,12 @@
 """The compiled step loop of the generalized-α family for affine systems (numba), and when it is used.
 
-A step of an `AffineSystem` on the paper's models is a few hundred floating-point operations
+A step of an `AffineSystem` on the paper's models is a few thousand floating-point operations
 (FEM-10: 30 coordinates, band 5), so the Python-level loop of `alpha.AlphaScheme` is bound by the
-cost of its calls (~11 µs a step with LAPACK's banded LU and BLAS's banded product, against < 1 µs
-of arithmetic). This module runs the same step — the same predictor, the same effective matrix
-M + c_v C(t_k) + c_q K(t_k), the same residual — as one compiled loop over many steps.
+cost of its calls (~11 µs a step with LAPACK's banded LU and BLAS's banded product). This module
+runs the same step — the same predictor, the same effective matrix M + c_v C(t_k) + c_q K(t_k),
+the same residual — as one compiled loop over many steps (1.4 µs a step without, 2.8 µs with a
+new factorisation). It also holds the banded helpers of the compiled Newton loops (products,
+the bordered solve, saving a state).
 
 The effective matrix is factored here by Gaussian elimination with partial pivoting in band
 storage, the algorithm of LAPACK's dgbtf2/dgbtrs, written out because numba cannot cache a
@@ -14,7 +16,8 @@ It is checked against LAPACK in the tests (``tests/test_compiled_loops.py``).
 `alpha.compiled_steps` imports this module (and numba) on first use and falls back to the
 Python-level loop (same results to round-off) if numba cannot be imported or the environment
 variable ``HUBBEAM_JIT`` is ``0``. The first call compiles the kernel (1–3 s) and caches it on disk
-(next to this file, or in numba's user cache); later processes load it in a fraction of a second.
+(next to this file, or in numba's user cache; `alpha.refresh_kernel_caches` drops stale caches);
+later processes load it in a fraction of a second.
 """
 
 from __future__ import annotations
