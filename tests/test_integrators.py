@@ -330,3 +330,9 @@ def test_banded_and_dense_affine_paths_agree():
     assert a.stats["banded"] and not b.stats["banded"]
     assert np.allclose(a.q, b.q, rtol=0, atol=1e-10 * np.abs(b.q).max())
     assert np.allclose(a.a, b.a, rtol=0, atol=1e-9 * np.abs(b.a).max())
+
+
+def test_near_newton_limit_is_three_quarters_of_the_limit_within_2_and_the_limit():
+    from hubbeam.integrators import near_newton_limit
+
+    assert [near_newton_limit(m) for m in (1, 2, 3, 4, 12, 100)] == [1, 2, 3, 3, 9, 75]

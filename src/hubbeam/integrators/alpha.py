@@ -142,8 +142,9 @@ def compiled_steps():
 
 
 def near_newton_limit(max_iter: int) -> int:
-    """Iterations per step from which Newton counts as near its limit `max_iter` (¾ of it, at least 2)."""
-    return max(2, int(math.ceil(0.75 * max_iter)))
+    """Iterations per step from which Newton counts as near its limit `max_iter` (¾ of it, at least 2,
+    at most the limit itself)."""
+    return min(max_iter, max(2, int(math.ceil(0.75 * max_iter))))
 
 
 class AlphaScheme(Integrator):
