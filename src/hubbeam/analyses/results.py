@@ -305,7 +305,8 @@ class TimeHistory:
         if self.t.size:
             s.update(final_theta=float(self.theta[-1]), final_theta_dot=float(self.theta_dot[-1]),
                      peak_abs_theta_dot=float(np.max(np.abs(self.theta_dot))))
-        s["stats"] = {k: (float(v) if isinstance(v, (float, np.floating)) else int(v) if isinstance(v, (int, np.integer)) else v)
+        s["stats"] = {k: (bool(v) if isinstance(v, (bool, np.bool_)) else float(v) if isinstance(v, (float, np.floating))
+                          else int(v) if isinstance(v, (int, np.integer)) else v)
                       for k, v in self.stats.items()}
         s["parameters"] = self.parameters
         return s
