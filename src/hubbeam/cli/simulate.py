@@ -180,7 +180,8 @@ def print_summary(h, window) -> None:
     law = h.parameters.get("motion", h.parameters.get("torque", {})).get("label", "")
     coupling = "" if h.model.coupling in h.model.label else f", {h.model.coupling} coupling"
     print(f"{h.model.label}{coupling}, {law}")
-    print(f"integrator {h.integrator}, dt = {h.dt:g} s, {h.stats.get('steps', h.t.size - 1)} steps, "
+    loop = {True: ", compiled loop", False: ", Python-level loop"}.get(h.stats.get("compiled"), "")
+    print(f"integrator {h.integrator}{loop}, dt = {h.dt:g} s, {h.stats.get('steps', h.t.size - 1)} steps, "
           f"wall time {h.wall_time:.3g} s" + (f", Newton iterations per step {h.stats['newton_iterations_mean']:.2f}"
                                               if "newton_iterations_mean" in h.stats else ""))
     print(f"status: {h.status}")
