@@ -8,8 +8,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..atomic import atomic_write_text
+from ..errors import SimulationDiverged
 
-__all__ = ["Claim", "Section", "Context"]
+__all__ = ["Claim", "Section", "Context", "CachedRuns"]
 
 
 @dataclass
@@ -79,3 +80,27 @@ class Context:
         """Record a file written by someone else (a plot)."""
         self.files.append(Path(path))
         return Path(path)
+
+
+class CachedRuns:
+    """Simulation runs computed once and shared by the figures, tables and claims of a reproduction."""
+
+    def __init__(self):
+        self.cache: dict = {}
+
+    def cached(self, key, simulate):
+        """(history, divergence message or None) of ``simulate()``, computed on the first request for `key`."""
+        if key not in self.cache:
+            try:
+                self.cache[key] = (simulate(), None)
+            except SimulationDiverged as exc:
+                self.cache[key] = (exc.partial, str(exc))
+        return self.cache[key]
+
+    @staticmethod
+    def paper_methods():
+        """(method, size) at the paper's settings, for every registered method the paper uses."""
+        from .. import paper
+        from ..discretizations import available_methods
+
+        return [(m, paper.PAPER_METHODS[m]) for m in paper.PAPER_METHODS if m in available_methods()]

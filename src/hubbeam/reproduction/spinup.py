@@ -20,7 +20,7 @@ from ..model import make_model
 from ..motion import SpinUp
 from ..params import Hub, paper_beam
 from ..plots.comparison import comparison_csv, plot_comparison
-from .context import Claim, Context, Section
+from .context import CachedRuns, Claim, Context, Section
 
 __all__ = ["run_spinup", "SPINUP_FIGURES", "REF_ELEMENTS"]
 
@@ -49,13 +49,13 @@ AMM_MODES = (3, 4, 5, 6, 7)
 MUCH_MORE_TIME = 5.0
 
 
-class SpinupRuns:
+class SpinupRuns(CachedRuns):
     """Runs of the spin-up cases, computed once and shared by the figures and tables."""
 
     def __init__(self, ctx: Context):
+        super().__init__()
         self.ctx = ctx
         self.dt = DEFAULT_DT * (2 if ctx.quick else 1)
-        self.cache: dict = {}
 
     def model(self, method: str, n: int, E_factor: float, coupling: str = "first-order"):
         return make_model(paper_beam(E_factor), Hub(), make_discretization(method, n), coupling)
@@ -65,20 +65,10 @@ class SpinupRuns:
         """(history, divergence message or None) of one spin-up run, cached; saved every `self.dt`."""
         dt = self.dt if dt is None else dt
         save_every = max(1, int(round(self.dt / dt)))
-        key = (method, n, omega0, E_factor, dt, integrator, coupling)
-        if key not in self.cache:
-            model = self.model(method, n, E_factor, coupling)
-            opts = {"rtol": 1e-6, "atol": 1e-9} if integrator == "radau" else None
-            try:
-                h = simulate_prescribed(model, SpinUp(omega0, RAMP_TIME), T_END, dt=dt, integrator=integrator,
-                                        integrator_options=opts, save_every=save_every if integrator != "radau" else 1)
-                self.cache[key] = (h, None)
-            except SimulationDiverged as exc:
-                self.cache[key] = (exc.partial, str(exc))
-        return self.cache[key]
-
-    def paper_methods(self):
-        return [(m, paper.PAPER_METHODS[m]) for m in paper.PAPER_METHODS if m in available_methods()]
+        opts = {"rtol": 1e-6, "atol": 1e-9} if integrator == "radau" else None
+        return self.cached((method, n, omega0, E_factor, dt, integrator, coupling), lambda: simulate_prescribed(
+            self.model(method, n, E_factor, coupling), SpinUp(omega0, RAMP_TIME), T_END, dt=dt, integrator=integrator,
+            integrator_options=opts, save_every=save_every if integrator != "radau" else 1))
 
     def reference(self, omega0: float, E_factor: float = 1.0):
         return self.run("fem", REF_ELEMENTS, omega0, E_factor, dt=self.dt / 4)

@@ -13,13 +13,12 @@ import numpy as np
 
 from .. import paper
 from ..analyses.dynamics import DEFAULT_DT_TORQUE, simulate_torque
-from ..discretizations import available_methods, make_discretization
-from ..errors import SimulationDiverged
+from ..discretizations import make_discretization
 from ..model import HubBeamModel
 from ..motion import SineTorquePulse
 from ..params import KANE_BEAM, Hub
 from ..plots.comparison import comparison_csv, plot_comparison
-from .context import Claim, Context, Section
+from .context import CachedRuns, Claim, Context, Section
 
 __all__ = ["run_torque", "TORQUE_FIGURES", "HUB_INERTIA", "INERTIA_SWEEP"]
 
@@ -43,31 +42,22 @@ TORQUE_FIGURES = {
 }
 
 
-class TorqueRuns:
+class TorqueRuns(CachedRuns):
     """Torque-driven runs, computed once and shared by figures, sweep and claims."""
 
     def __init__(self, ctx: Context):
+        super().__init__()
         self.dt = DEFAULT_DT_TORQUE * (2 if ctx.quick else 1)
-        self.cache: dict = {}
 
     def run(self, method, n, tau0, inertia=HUB_INERTIA, dt=None, integrator="generalized-alpha"):
         """(history, divergence message or None), cached; saved every `self.dt`."""
         dt = self.dt if dt is None else dt
-        key = (method, n, tau0, inertia, dt, integrator)
-        if key not in self.cache:
-            model = HubBeamModel(KANE_BEAM, Hub(inertia=inertia, radius=0.0), make_discretization(method, n))
-            save_every = max(1, int(round(self.dt / dt))) if integrator != "radau" else 1
-            opts = {"rtol": 1e-6, "atol": 1e-9} if integrator == "radau" else None
-            try:
-                h = simulate_torque(model, SineTorquePulse(tau0, PERIOD), T_END, dt=dt, integrator=integrator,
-                                    integrator_options=opts, save_every=save_every)
-                self.cache[key] = (h, None)
-            except SimulationDiverged as exc:
-                self.cache[key] = (exc.partial, str(exc))
-        return self.cache[key]
-
-    def paper_methods(self):
-        return [(m, paper.PAPER_METHODS[m]) for m in paper.PAPER_METHODS if m in available_methods()]
+        save_every = max(1, int(round(self.dt / dt))) if integrator != "radau" else 1
+        opts = {"rtol": 1e-6, "atol": 1e-9} if integrator == "radau" else None
+        model = lambda: HubBeamModel(KANE_BEAM, Hub(inertia=inertia, radius=0.0), make_discretization(method, n))
+        return self.cached((method, n, tau0, inertia, dt, integrator), lambda: simulate_torque(
+            model(), SineTorquePulse(tau0, PERIOD), T_END, dt=dt, integrator=integrator, integrator_options=opts,
+            save_every=save_every))
 
 
 def run_torque(ctx: Context, only: set[str]) -> None:
